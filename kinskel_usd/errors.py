@@ -1,0 +1,21 @@
+"""The exceptions kinskel_usd raises.
+
+Every error the library raises on purpose is a :class:`KinskelError`. The CLI turns
+:class:`BadInputError` into exit code 2 and any other :class:`KinskelError` into exit
+code 1, printing the message as one line.
+"""
+
+
+class KinskelError(Exception):
+    """Base class of every error kinskel_usd raises on purpose."""
+
+
+class BadInputError(KinskelError, ValueError):
+    """The input (a file, a prim, a marker, an argument) cannot be used as it is.
+
+    The message names the file, prim or joint and says what is wrong.
+    """
+
+
+class ContractionError(KinskelError):
+    """Mesh contraction produced a result that cannot be used (e.g. non-finite points)."""

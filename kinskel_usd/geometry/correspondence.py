@@ -1,0 +1,285 @@
+"""From surface markers to joint positions inside the body.
+
+A marker is a point a person clicked on the surface, looking at the body from the front
+(or, for a marker on a flank, from that side). The joint lies behind it, on the viewing
+line. Where along that line is decided in one of two ways:
+
+- ``"contracted"`` (limbs): the nearest neighbours of the marker on the mesh are followed
+  to their places on the contracted mesh, the thin curve skeleton; the joint is where the
+  viewing line passes closest to that curve. At a bent elbow, knee, wrist or ankle this is
+  the bend itself, and at a toe it is the tip of the contracted branch.
+- ``"cross-section"`` (thick regions): in the pelvis, trunk, neck, head and the roots of
+  the limbs the contracted vertices collapse onto the pelvis or the clavicles rather than
+  onto the joint, so the joint is the middle of the body's cross-section along the viewing
+  line. A joint is taken as thick when its name says so (see :mod:`kinskel_usd.naming`) or
+  when the contracted curve does not pass under the marker at all.
+"""
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .. import naming
+from .rays import ray_crossings
+from .surface import enclosed_volume, vertex_normals
+
+#: The contracted curve counts as passing under a marker when it comes this close to the
+#: viewing line, as a fraction of the cross-section's length.
+CURVE_MISS_RATIO = 0.3
+#: Contracted points this much farther than the closest one still count as the crossing.
+CURVE_BAND = 0.02
+#: The viewing line runs along the contracted curve, rather than across it, when the
+#: curve's direction where they meet is within acos(0.9) = 26 degrees of the line.
+ALONG_CURVE = 0.9
+#: Where the line crosses a straight stretch of the curve (within acos(0.2) = 78 degrees
+#: of square), the middle of the cross-section is the steadier estimate of the same point.
+ACROSS_CURVE = 0.2
+#: A marker whose surface normal is within acos(0.8) = 37 degrees of the left-right axis,
+#: and whose front-back line through the body is shorter than half the line along its
+#: normal (the front line only grazes it), was clicked from that side; any other marker
+#: from the front (or back).
+FACING_SIDE = 0.8
+SIDE_CHORD = 0.5
+#: Where trunk joints sit between the front (0) and the back (1) of the body's
+#: cross-section: the spine lies in the back part of the trunk. Other thick joints sit in
+#: the middle. Used only when the body's facing direction is known.
+TRUNK_DEPTH = {"pelvis": 0.55, "spine": 0.65, "neck": 0.6, "head": 0.6}
+#: The surface normal at a marker is that of its few nearest vertices.
+NORMAL_NEIGHBOURS = 4
+#: A marker farther than this from the surface (fraction of the bounding-box diagonal) warns.
+FAR_FROM_SURFACE = 0.02
+
+
+@dataclass(frozen=True)
+class BodyAxes:
+    """Unit vectors of the body: ``up``, ``front`` (facing direction), ``left``.
+
+    ``facing_known`` says whether the markers told which way is front; if not, ``front``
+    is only the front-back axis, with an arbitrary sign.
+    """
+
+    up: np.ndarray
+    front: np.ndarray
+    left: np.ndarray
+    facing_known: bool = True
+
+
+@dataclass(frozen=True)
+class JointPlacement:
+    """Where :func:`place_joints` put each joint and how.
+
+    Attributes
+    ----------
+    positions : (k, 3) float64 ndarray
+    methods : tuple of str
+        ``"contracted"`` or ``"cross-section"`` per joint.
+    seeds : list of (s,) int64 ndarrays
+        The mesh vertices among each marker's k nearest that are nearer to it than to any
+        other marker (at least the nearest one).
+    axes : BodyAxes
+    """
+
+    positions: np.ndarray
+    methods: tuple
+    seeds: list
+    axes: BodyAxes
+
+
+def body_axes(vertices, up, names=(), positions=None):
+    """The body's up, front and left directions.
+
+    The front-back axis is the horizontal direction in which the body is thinnest (a
+    standing human is wider than deep, arms or not); it points to the front when left and
+    right markers tell which way that is, else along the feet (toes ahead of ankles).
+
+    Parameters
+    ----------
+    vertices : (v, 3) float64 ndarray
+    up : (3,) float64 ndarray
+    names : sequence of str
+        Marker names (for left/right).
+    positions : (k, 3) float64 ndarray, optional
+        Marker positions.
+    """
+    up = np.asarray(up, dtype=np.float64)
+    up = up / np.linalg.norm(up)
+    centred = vertices - vertices.mean(axis=0)
+    flat = centred - np.outer(centred @ up, up)
+    _, axes = np.linalg.eigh(flat.T @ flat)
+    horizontal = [axes[:, i] for i in range(3) if abs(axes[:, i] @ up) < 0.5]
+    front = min(horizontal, key=lambda axis: float(np.var(centred @ axis)))
+    front = front - (front @ up) * up
+    front /= np.linalg.norm(front)
+    sign = 0.0
+    if positions is not None and len(names):
+        sides = np.array([naming.side(n) for n in names])
+        lefts, rights = positions[sides == naming.LEFT], positions[sides == naming.RIGHT]
+        if len(lefts) and len(rights):
+            sign = float(np.cross(lefts.mean(axis=0) - rights.mean(axis=0), up) @ front)
+        if sign == 0.0:
+            roles = [naming.normalise(n) for n in names]
+            toes = [positions[i] for i, r in enumerate(roles) if "toe" in r]
+            feet = [positions[i] for i, r in enumerate(roles) if "foot" in r or "ankle" in r]
+            if toes and feet:
+                sign = float((np.mean(toes, axis=0) - np.mean(feet, axis=0)) @ front)
+    if sign < 0:
+        front = -front
+    return BodyAxes(up, front, np.cross(up, front), sign != 0.0)
+
+
+def _inside_spans(point, direction, vertices, triangles, reach, outward):
+    """The stretches of the line ``point + s * direction`` inside the surface, as
+    ``(start, end)`` pairs of ``s`` in ascending order."""
+    hits, entering = ray_crossings(point - direction * reach, direction, vertices, triangles)
+    if not outward:
+        entering = ~entering
+    hits = hits - reach
+    spans = []
+    k = 0
+    while k < len(hits):
+        if entering[k]:
+            exits = np.flatnonzero(~entering[k + 1:])
+            if len(exits) == 0:
+                break
+            end = k + 1 + exits[0]
+            spans.append((hits[k], hits[end]))
+            k = end + 1
+        else:
+            k += 1
+    return spans
+
+
+def _cross_section(point, direction, vertices, triangles, reach, outward, *, widest=False):
+    """A stretch of the line through ``point`` inside the body.
+
+    The stretch that starts nearest ``point``, or with ``widest`` the longest one (the
+    neck, not the chin in front of it). Returns ``(entry, length)``: the entry point on the
+    surface and the length inside, or ``(point, 0.0)`` when the line misses the body.
+    """
+    spans = _inside_spans(point, direction, vertices, triangles, reach, outward)
+    if not spans:
+        return point, 0.0
+    if widest:
+        start, end = max(spans, key=lambda span: span[1] - span[0])
+    else:
+        start, end = min(spans, key=lambda span: abs(span[0]))
+    return point + direction * start, float(end - start)
+
+
+def place_joints(vertices, triangles, contracted, markers, names, *, up, neighbours=16):
+    """Joint positions inside the body from markers on its surface.
+
+    Parameters
+    ----------
+    vertices : (v, 3) float64 ndarray
+        The rest surface (normalised units).
+    triangles : (t, 3) int64 ndarray
+    contracted : (v, 3) float64 ndarray
+        The same vertices after :func:`~kinskel_usd.geometry.contraction.contract`.
+    markers : (k, 3) float64 ndarray
+        Marker positions, same units.
+    names : sequence of str
+        Joint name of each marker.
+    up : (3,) float64 ndarray
+        The up direction of the asset.
+    neighbours : int
+        How many mesh vertices nearest a marker stand for it, clamped to [8, 30].
+
+    Returns
+    -------
+    JointPlacement
+    """
+    markers = np.asarray(markers, dtype=np.float64)
+    k = min(int(np.clip(neighbours, 8, 30)), len(vertices))
+    axes = body_axes(vertices, up, names, markers)
+    normals = vertex_normals(vertices, triangles)
+    tree = cKDTree(vertices)
+    distances, seeds = tree.query(markers, k=k)
+    seeds, distances = np.atleast_2d(seeds), np.atleast_2d(distances)
+    reach = 2.0 * float(np.linalg.norm(np.ptp(vertices, axis=0)))
+    outward = enclosed_volume(vertices, triangles) >= 0
+    positions, methods = [], []
+    for j, (name, point) in enumerate(zip(names, markers)):
+        if distances[j, 0] > FAR_FROM_SURFACE:
+            warnings.warn(f"marker {name!r} is {distances[j, 0]:.3g} (of the mesh's size) away "
+                          "from the surface; its joint may be misplaced", stacklevel=2)
+        role = naming.role(name)
+        thick = role in naming.THICK_ROLES
+        normal = normals[seeds[j][:NORMAL_NEIGHBOURS]].sum(axis=0)
+        normal = normal / max(np.linalg.norm(normal), 1e-300)
+        direction, entry, length = _viewing_line(point, normal, axes, vertices, triangles,
+                                                 reach, outward, widest=thick)
+        knn_centre = contracted[seeds[j]].mean(axis=0)
+        if length == 0:  # the line misses the body (open mesh, marker off the surface)
+            positions.append(knn_centre)
+            methods.append("contracted")
+            continue
+        if not thick:
+            radius = max(length, distances[j, -1])
+            local = np.union1d(tree.query_ball_point(entry, radius), seeds[j])
+            depth = _curve_depth(entry, direction, length, contracted[local], knn_centre)
+            if depth is not None:
+                positions.append(entry + direction * depth[0])
+                methods.append(depth[1])
+                continue
+        fraction = TRUNK_DEPTH.get(role, 0.5) if axes.facing_known else 0.5
+        if direction @ axes.front > 0:  # clicked on the back
+            fraction = 1.0 - fraction
+        positions.append(entry + direction * (fraction * length))
+        methods.append("cross-section")
+    # a vertex seeds only the marker it is nearest to, so that seeds never overlap on
+    # coarse meshes; each marker keeps at least its nearest vertex
+    nearest_marker = cKDTree(markers).query(vertices[seeds.ravel()])[1].reshape(seeds.shape)
+    own = [seeds[j][(nearest_marker[j] == j) | (np.arange(k) == 0)] for j in range(len(markers))]
+    return JointPlacement(np.array(positions), tuple(methods), own, axes)
+
+
+def _viewing_line(point, normal, axes, vertices, triangles, reach, outward, *, widest):
+    """The line a marker was clicked along: the body's front-back axis, unless the marker
+    sits on a flank (see ``FACING_SIDE``) or that line misses the body, then the surface
+    normal.
+
+    Returns ``(direction into the body, entry point, length inside)``.
+    """
+    facing = -axes.front if axes.front @ normal > 0 else axes.front
+    entry, length = _cross_section(point, facing, vertices, triangles, reach, outward,
+                                   widest=widest)
+    if abs(axes.left @ normal) < FACING_SIDE and length > 0:
+        return facing, entry, length
+    side_entry, side_length = _cross_section(point, -normal, vertices, triangles, reach, outward,
+                                             widest=widest)
+    if length >= SIDE_CHORD * side_length and length > 0:
+        return facing, entry, length
+    return -normal, side_entry, side_length
+
+
+def _curve_depth(entry, direction, length, contracted, knn_centre):
+    """How deep along the viewing line the contracted curve passes, or None if it does not.
+
+    Returns ``(depth, method)``: where the line passes closest to the curve
+    (``"contracted"``), or, when the line runs along the curve (a toe seen from the front),
+    the depth of the marker's nearest neighbours on the contracted mesh (``"contracted-tip"``).
+    """
+    offsets = contracted - entry
+    along = offsets @ direction
+    across = np.linalg.norm(offsets - np.outer(along, direction), axis=1)
+    inside = (along > 0) & (along < length)
+    if not inside.any():
+        return None
+    closest = across[inside].min()
+    if closest >= CURVE_MISS_RATIO * length:
+        return None
+    band = inside & (across < closest + CURVE_BAND * length)
+    meeting = contracted[inside][np.argmin(across[inside])]
+    nearby = contracted[np.linalg.norm(contracted - meeting, axis=1) < 0.5 * length]
+    if len(nearby) >= 3:
+        spread = nearby - nearby.mean(axis=0)
+        curve_direction = np.linalg.svd(spread, full_matrices=False)[2][0]
+        if abs(curve_direction @ direction) > ALONG_CURVE:
+            return float(np.clip((knn_centre - entry) @ direction, 0.0, length)), "contracted-tip"
+        if abs(curve_direction @ direction) < ACROSS_CURVE:
+            return length / 2, "cross-section"
+    return float(np.median(along[band])), "contracted"

@@ -1,0 +1,81 @@
+"""Skin weights and linear-blend skinning."""
+from __future__ import annotations
+
+import numpy as np
+
+
+def _point_segment_distance(points, a, b):
+    ab = b - a
+    t = np.clip(((points - a) @ ab) / max(ab @ ab, 1e-300), 0.0, 1.0)
+    return np.linalg.norm(points - (a + np.outer(t, ab)), axis=1)
+
+
+def rigid_weights(contracted, labels, frames, parents, *, leaf_length):
+    """Every vertex follows one bone: the nearest, on the contracted mesh, of those at its joint.
+
+    A bone is the segment from a joint to one of its children, driven by that joint; a leaf
+    joint drives a segment of ``leaf_length`` along its +Y. A vertex in joint j's cluster
+    chooses among j's bones and the bone from j's parent to j, so it can never jump to
+    another limb.
+
+    Parameters
+    ----------
+    contracted : (v, 3) float64 ndarray
+    labels : (v,) int64 ndarray
+        Joint cluster of each vertex.
+    frames : (k, 4, 4) float64 ndarray
+        Joint-to-world matrices (positions and +Y).
+    parents : (k,) int64 ndarray
+    leaf_length : float
+        Length of the segment a leaf drives.
+
+    Returns
+    -------
+    (v,) int64 ndarray
+        The driving joint of every vertex.
+    """
+    positions = frames[:, :3, 3]
+    k = len(parents)
+    bones = []  # (driver, child or -1, start, end)
+    for j in range(k):
+        kids = [c for c in range(k) if parents[c] == j]
+        for c in kids:
+            bones.append((j, c, positions[j], positions[c]))
+        if not kids:
+            bones.append((j, -1, positions[j], positions[j] + frames[j, :3, 1] * leaf_length))
+    driver = np.array([b[0] for b in bones])
+    near = {j: [i for i, b in enumerate(bones) if j in (b[0], b[1])] for j in range(k)}
+    result = np.empty(len(contracted), dtype=np.int64)
+    for j in range(k):
+        members = np.flatnonzero(labels == j)
+        if len(members) == 0:
+            continue
+        candidates = near[j]
+        d = np.stack([_point_segment_distance(contracted[members], bones[i][2], bones[i][3])
+                      for i in candidates], axis=1)
+        result[members] = driver[np.array(candidates)][np.argmin(d, axis=1)]
+    return result
+
+
+def linear_blend_skinning(points, bind_transforms, pose_transforms, indices, weights):
+    """Skinned points ``sum_k w_k M_k B_k^-1 p``.
+
+    Parameters
+    ----------
+    points : (n, 3) float64 ndarray
+        Points in the skeleton's space at bind time.
+    bind_transforms, pose_transforms : (j, 4, 4) float64 ndarrays
+        Joint-to-world matrices at bind time and in the pose.
+    indices, weights : (n, k) ndarrays
+
+    Returns
+    -------
+    (n, 3) float64 ndarray
+    """
+    skin = pose_transforms @ np.linalg.inv(bind_transforms)
+    homogeneous = np.concatenate([points, np.ones((len(points), 1))], axis=1)
+    out = np.zeros_like(points)
+    for slot in range(indices.shape[1]):
+        moved = np.einsum("nij,nj->ni", skin[indices[:, slot]], homogeneous)[:, :3]
+        out += weights[:, slot:slot + 1] * moved
+    return out

@@ -1,0 +1,171 @@
+"""Mesh intake: from polygons as authored to a clean triangle surface.
+
+The core works on :class:`Surface`: triangulated, duplicate vertices welded, degenerate
+triangles dropped, and scaled so that its bounding-box diagonal is 1. It keeps the map
+back to the input's points so that results can be answered per input point and in the
+input's units.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import BadInputError
+
+#: Points closer than this fraction of the bounding-box diagonal are welded.
+WELD_TOLERANCE = 1e-7
+#: Triangles with less area than this fraction of the mean triangle area are dropped.
+DEGENERATE_AREA = 1e-10
+
+
+@dataclass(frozen=True)
+class Surface:
+    """A clean triangle surface in normalised units.
+
+    Attributes
+    ----------
+    vertices : (v, 3) float64 ndarray
+        Welded vertices, ``(input_point - centre) / scale``.
+    triangles : (t, 3) int64 ndarray
+    point_vertex : (n,) int64 ndarray
+        For each input point, its vertex (points that no face uses get their nearest vertex).
+    centre : (3,) float64 ndarray
+    scale : float
+        Input units per normalised unit (the input's bounding-box diagonal).
+    dropped_triangles : int
+        Degenerate triangles removed.
+    """
+
+    vertices: np.ndarray
+    triangles: np.ndarray
+    point_vertex: np.ndarray
+    centre: np.ndarray
+    scale: float
+    dropped_triangles: int = 0
+
+    def to_input_units(self, positions):
+        """Map normalised positions ``(..., 3)`` back to the input's units."""
+        return np.asarray(positions) * self.scale + self.centre
+
+    def to_normalised(self, positions):
+        """Map positions ``(..., 3)`` in the input's units to normalised units."""
+        return (np.asarray(positions, dtype=np.float64) - self.centre) / self.scale
+
+
+def triangulate(face_counts, face_indices):
+    """Fan-triangulate polygons.
+
+    Parameters
+    ----------
+    face_counts : (f,) int ndarray
+    face_indices : (sum(face_counts),) int ndarray
+
+    Returns
+    -------
+    triangles : (t, 3) int64 ndarray
+    triangle_face : (t,) int64 ndarray
+        The polygon each triangle came from.
+    """
+    counts = np.asarray(face_counts, dtype=np.int64)
+    indices = np.asarray(face_indices, dtype=np.int64)
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    n_tri = counts - 2
+    triangle_face = np.repeat(np.arange(len(counts)), n_tri)
+    # corner k of a fan: (start, start + k + 1, start + k + 2)
+    offset = np.arange(n_tri.sum()) - np.repeat(np.cumsum(n_tri) - n_tri, n_tri)
+    first = starts[triangle_face]
+    triangles = np.stack(
+        [indices[first], indices[first + offset + 1], indices[first + offset + 2]], axis=1)
+    return triangles, triangle_face
+
+
+def triangle_areas(vertices, triangles):
+    """Area of each triangle, ``(t,)``."""
+    v = vertices[triangles]
+    return 0.5 * np.linalg.norm(np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]), axis=1)
+
+
+def prepare_surface(points, face_counts, face_indices, *, name="mesh"):
+    """Triangulate, weld and clean a polygon mesh, and normalise its scale.
+
+    Parameters
+    ----------
+    points : (n, 3) float64 ndarray
+    face_counts, face_indices : int ndarrays
+        Polygons as in a USD ``Mesh``.
+    name : str
+        Used in error messages.
+
+    Returns
+    -------
+    Surface
+
+    Raises
+    ------
+    BadInputError
+        If nothing but degenerate faces is left, or the mesh has no extent.
+    """
+    points = np.asarray(points, dtype=np.float64)
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    scale = float(np.linalg.norm(hi - lo))
+    if not scale > 0:
+        raise BadInputError(f"{name}: all points coincide; the mesh has no extent")
+    centre = (lo + hi) / 2
+    normalised = (points - centre) / scale
+
+    # weld: snap to a grid of the tolerance and merge equal keys
+    keys = np.round(normalised / WELD_TOLERANCE).astype(np.int64)
+    _, first, point_vertex = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    point_vertex = point_vertex.ravel()
+    vertices = normalised[first]
+
+    triangles, _ = triangulate(face_counts, face_indices)
+    triangles = point_vertex[triangles]
+    distinct = ((triangles[:, 0] != triangles[:, 1]) & (triangles[:, 1] != triangles[:, 2])
+                & (triangles[:, 2] != triangles[:, 0]))
+    areas = triangle_areas(vertices, triangles)
+    keep = distinct & (areas > DEGENERATE_AREA * max(areas.mean(), 1e-300))
+    dropped = int((~keep).sum())
+    triangles = triangles[keep]
+    if len(triangles) == 0:
+        raise BadInputError(f"{name}: every face is degenerate (zero area)")
+
+    # drop vertices no triangle uses, remapping their points to the nearest used vertex
+    used = np.zeros(len(vertices), dtype=bool)
+    used[triangles.ravel()] = True
+    if not used.all():
+        from scipy.spatial import cKDTree
+
+        new_index = np.cumsum(used) - 1
+        _, nearest = cKDTree(vertices[used]).query(vertices[~used])
+        remap = np.where(used, new_index, 0)
+        remap[~used] = nearest
+        vertices = vertices[used]
+        triangles = new_index[triangles]
+        point_vertex = remap[point_vertex]
+    return Surface(vertices, triangles.astype(np.int64), point_vertex.astype(np.int64),
+                   centre, scale, dropped)
+
+
+def vertex_normals(vertices, triangles):
+    """Area-weighted unit vertex normals, ``(v, 3)``."""
+    v = vertices[triangles]
+    face_normals = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+    normals = np.zeros_like(vertices)
+    for k in range(3):
+        np.add.at(normals, triangles[:, k], face_normals)
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    return normals / np.where(length > 0, length, 1.0)
+
+
+def unique_edges(triangles):
+    """Undirected edges ``(e, 2)`` with ``e[:, 0] < e[:, 1]``."""
+    edges = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
+    return np.unique(np.sort(edges, axis=1), axis=0)
+
+
+def enclosed_volume(vertices, triangles):
+    """Signed volume enclosed by a closed, consistently oriented surface."""
+    v = vertices[triangles]
+    return float(np.einsum("ij,ij->i", v[:, 0], np.cross(v[:, 1], v[:, 2])).sum() / 6.0)

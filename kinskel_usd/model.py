@@ -1,0 +1,162 @@
+"""Plain data that flows between the readers, the geometry core and the writers.
+
+Conventions, written down once for the whole package:
+
+- points and positions are ``(n, 3) float64`` arrays in the input's own units;
+- joints are ordered parents before children, ``parents[j]`` is ``-1`` for the root;
+- transforms are ``(..., 4, 4)`` float64 matrices for column vectors
+  (translation in the last column); only ``kinskel_usd.usd`` transposes them for USD;
+- skin weights are ``(n, k)`` joint indices plus ``(n, k)`` weights, sorted by
+  decreasing weight, rows summing to 1.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import BadInputError
+
+
+def _points(name, value):
+    array = np.array(value, dtype=np.float64, copy=True)
+    if array.ndim != 2 or array.shape[1] != 3:
+        raise BadInputError(f"{name}: expected an (n, 3) array, got shape {array.shape}")
+    if not np.isfinite(array).all():
+        bad = int(np.flatnonzero(~np.isfinite(array).all(axis=1))[0])
+        raise BadInputError(f"{name}: point {bad} is not finite ({array[bad].tolist()})")
+    return array
+
+
+@dataclass(frozen=True)
+class PolygonMesh:
+    """A polygon mesh as a file or a USD ``Mesh`` holds it.
+
+    Attributes
+    ----------
+    points : (n, 3) float64 ndarray
+    face_counts : (f,) int64 ndarray
+        Number of corners of each face.
+    face_indices : (sum(face_counts),) int64 ndarray
+        Point index of every face corner, face after face.
+    name : str
+        Where the mesh came from (a file or a prim path), used in messages.
+    """
+
+    points: np.ndarray
+    face_counts: np.ndarray
+    face_indices: np.ndarray
+    name: str = "mesh"
+
+    def __post_init__(self):
+        points = _points(f"{self.name}: points", self.points)
+        counts = np.asarray(self.face_counts, dtype=np.int64).ravel()
+        indices = np.asarray(self.face_indices, dtype=np.int64).ravel()
+        if len(counts) == 0:
+            raise BadInputError(f"{self.name}: the mesh has no faces")
+        if (counts < 3).any():
+            raise BadInputError(f"{self.name}: face {int(np.argmax(counts < 3))} has fewer than 3 corners")
+        if counts.sum() != len(indices):
+            raise BadInputError(
+                f"{self.name}: faceVertexCounts add up to {int(counts.sum())} corners "
+                f"but faceVertexIndices has {len(indices)}")
+        if len(indices) and (indices.min() < 0 or indices.max() >= len(points)):
+            raise BadInputError(f"{self.name}: a face index is outside 0..{len(points) - 1}")
+        object.__setattr__(self, "points", points)
+        object.__setattr__(self, "face_counts", counts)
+        object.__setattr__(self, "face_indices", indices)
+
+
+@dataclass(frozen=True)
+class Markers:
+    """Joint markers: surface points a person clicked, one per joint.
+
+    Attributes
+    ----------
+    names : tuple of str
+        Joint names, unique.
+    positions : (k, 3) float64 ndarray
+        Marker positions in the same space as the mesh points.
+    """
+
+    names: tuple
+    positions: np.ndarray
+
+    def __post_init__(self):
+        names = tuple(str(n) for n in self.names)
+        positions = _points("markers", self.positions) if len(names) else np.zeros((0, 3))
+        if len(names) != len(positions):
+            raise BadInputError(f"markers: {len(names)} names but {len(positions)} positions")
+        seen = set()
+        for name in names:
+            if not name:
+                raise BadInputError("markers: a marker has an empty joint name")
+            if name in seen:
+                raise BadInputError(f"markers: joint {name!r} is marked twice")
+            seen.add(name)
+        object.__setattr__(self, "names", names)
+        object.__setattr__(self, "positions", positions)
+
+    def __len__(self):
+        return len(self.names)
+
+
+@dataclass(frozen=True)
+class Skeleton:
+    """A joint hierarchy in its bind pose.
+
+    Attributes
+    ----------
+    names : tuple of str
+        Joint names, parents before children.
+    parents : (k,) int64 ndarray
+        Parent index of each joint, -1 for the root.
+    bind_transforms : (k, 4, 4) float64 ndarray
+        Joint-to-world matrices at bind time (orthonormal, det +1).
+    """
+
+    names: tuple
+    parents: np.ndarray
+    bind_transforms: np.ndarray
+
+    @property
+    def positions(self):
+        return self.bind_transforms[:, :3, 3]
+
+    def local_transforms(self):
+        """Joint-to-parent matrices of the bind pose, ``(k, 4, 4)``."""
+        local = self.bind_transforms.copy()
+        for j, p in enumerate(self.parents):
+            if p >= 0:
+                local[j] = np.linalg.inv(self.bind_transforms[p]) @ self.bind_transforms[j]
+        return local
+
+
+@dataclass(frozen=True)
+class SkinWeights:
+    """Joint influences per point: ``indices`` and ``weights``, both ``(n, k)``."""
+
+    indices: np.ndarray
+    weights: np.ndarray
+
+
+@dataclass
+class RigReport:
+    """What a rig run did and measured, as plain data that becomes the report JSON."""
+
+    mesh: str = ""
+    joints: list = field(default_factory=list)
+    contraction: dict = field(default_factory=dict)
+    timings: dict = field(default_factory=dict)
+    warnings: list = field(default_factory=list)
+    cache: str = "miss"
+
+    def as_dict(self):
+        return {
+            "mesh": self.mesh,
+            "joints": self.joints,
+            "contraction": self.contraction,
+            "cache": self.cache,
+            "timings_s": {k: round(v, 4) for k, v in self.timings.items()},
+            "warnings": self.warnings,
+        }

@@ -1,0 +1,107 @@
+"""What a joint's name says: its side of the body and its role.
+
+Names differ across rigs (CMU ``LeftUpLeg``, Mixamo ``mixamorig:LeftUpLeg``, Daz
+``lThigh``, Unreal ``thigh_l``, Blender ``thigh.L``, glTF ``leg_joint_L_1``); these
+functions read them all the same way.
+"""
+from __future__ import annotations
+
+import re
+
+LEFT, RIGHT, CENTRE = "left", "right", "centre"
+
+_PREFIXES = re.compile(r"^(mixamorig\d*[:_]?|bip0*1[ _]|j_bip_[clr]_|def[-_])", re.IGNORECASE)
+_SIDE_WORD = {"left": LEFT, "right": RIGHT, "l": LEFT, "r": RIGHT, "lt": LEFT, "rt": RIGHT}
+
+#: role -> name stems (normalised, side removed) that mean it
+_ROLE_STEMS = {
+    "pelvis": ("hips", "hip", "pelvis", "root", "cog"),
+    "spine": ("spine", "spine1", "spine2", "spine3", "spine01", "spine02", "spine03",
+              "chest", "chest2", "upperchest", "lowerback", "abdomen", "abdomen2", "torso",
+              "waist", "back"),
+    "neck": ("neck", "neck1", "neck01", "neck02", "lowerneck", "upperneck"),
+    "head": ("head",),
+    "clavicle": ("shoulder", "clavicle", "collar", "collarbone"),
+    "upper_arm": ("arm", "upperarm", "humerus", "shldr", "uparm"),
+    "thigh": ("upleg", "thigh", "upperleg", "femur", "hip"),
+}
+#: roles whose joints sit in thick parts of the body (pelvis, trunk, limb roots)
+THICK_ROLES = frozenset({"pelvis", "spine", "neck", "head", "clavicle", "upper_arm", "thigh"})
+
+
+def normalise(name):
+    """Lower-case, known rig prefixes stripped, separators folded to ``_``."""
+    name = _PREFIXES.sub("", name.strip())
+    name = re.sub(r"([a-z0-9])([A-Z])", r"\1_\2", name)
+    return re.sub(r"[\s.\-:|/]+", "_", name).strip("_").lower()
+
+
+def _split_side(name):
+    """``(side, rest)`` where rest is the normalised name without its side token."""
+    raw = _PREFIXES.sub("", name.strip())
+    match = re.match(r"^([LR])(?=[A-Z])|^([lr])(?=[A-Z])", raw)  # LHipJoint, lShldr
+    if match:
+        side = LEFT if raw[0] in "lL" else RIGHT
+        return side, normalise(raw[1:])
+    tokens = normalise(raw).split("_")
+    for k, token in enumerate(tokens):
+        if token in _SIDE_WORD:
+            rest = tokens[:k] + tokens[k + 1:]
+            return _SIDE_WORD[token], "_".join(rest)
+        for word in ("left", "right"):
+            if token.startswith(word) and len(token) > len(word):
+                rest = tokens[:k] + [token[len(word):]] + tokens[k + 1:]
+                return _SIDE_WORD[word], "_".join(rest)
+            if token.endswith(word) and len(token) > len(word):
+                rest = tokens[:k] + [token[: -len(word)]] + tokens[k + 1:]
+                return _SIDE_WORD[word], "_".join(rest)
+    return CENTRE, "_".join(tokens)
+
+
+def side(name):
+    """``"left"``, ``"right"`` or ``"centre"``, from the name alone."""
+    return _split_side(name)[0]
+
+
+def role(name):
+    """The body part a joint name stands for, or None when the name says nothing known.
+
+    Side-less ``hip`` is the pelvis; ``LeftHip`` is the thigh (old Biovision naming).
+    """
+    which, rest = _split_side(name)
+    stem = rest.replace("_", "")
+    if stem in ("hip", "hips") and which == CENTRE:
+        return "pelvis"
+    for part, stems in _ROLE_STEMS.items():
+        if part == "pelvis" and which != CENTRE:
+            continue
+        if stem in stems:
+            return part
+    return None
+
+
+def is_pelvis(name):
+    """Whether the name is one a pelvis (skeleton root) goes by."""
+    return role(name) == "pelvis"
+
+
+def valid_identifier(name):
+    """A USD-valid identifier for a joint name (``mixamorig:Hips`` -> ``mixamorig_Hips``)."""
+    ident = re.sub(r"[^A-Za-z0-9_]", "_", name)
+    if not ident or ident[0].isdigit():
+        ident = "_" + ident
+    return ident
+
+
+def unique_identifiers(names):
+    """Valid, unique identifiers for a list of names, in order."""
+    out, taken = [], set()
+    for name in names:
+        ident = base = valid_identifier(name)
+        k = 1
+        while ident in taken:
+            ident = f"{base}_{k}"
+            k += 1
+        taken.add(ident)
+        out.append(ident)
+    return out

@@ -1,0 +1,78 @@
+"""Option sets, each field with its unit and default.
+
+Lengths are never in the input's units: the core works on the mesh scaled so its
+bounding-box diagonal is 1 and answers in the input's units, so no default here depends
+on whether a body is modelled in metres, decimetres or centimetres.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+
+
+@dataclass(frozen=True)
+class ContractionOptions:
+    """Iterated Laplacian contraction (Au et al. 2008, eq. 1).
+
+    Attributes
+    ----------
+    initial_contraction_weight : float
+        W_L at the first iteration, times ``1 / sqrt(mean one-ring area)`` of the
+        normalised mesh. Default 0.3.
+    contraction_growth : float
+        s_L, the factor W_L grows by each iteration. Default 3.
+    max_contraction_weight : float
+        Cap on W_L (same scaling as the initial weight). Default 2048.
+    attraction_weight : float
+        W_H at the first iteration. Default 1.
+    max_attraction_weight : float
+        Cap on W_H. Default 1e4.
+    volume_ratio_goal : float
+        Stop once the enclosed volume falls below this fraction of the original. Default 1e-4.
+    max_iterations : int
+        Default 20.
+    mollify : float
+        Intrinsic mollification of edge lengths, as a fraction of the mean edge length,
+        so that slivers keep finite cotangent weights. Default 1e-2.
+    row_cap : float
+        Laplacian rows whose diagonal exceeds this are scaled down to it. Default 1e4.
+    """
+
+    initial_contraction_weight: float = 0.3
+    contraction_growth: float = 3.0
+    max_contraction_weight: float = 2048.0
+    attraction_weight: float = 1.0
+    max_attraction_weight: float = 1e4
+    volume_ratio_goal: float = 1e-4
+    max_iterations: int = 20
+    mollify: float = 1e-2
+    row_cap: float = 1e4
+
+    def key(self):
+        """A string that changes whenever a field that changes the result changes."""
+        return ";".join(f"{f.name}={getattr(self, f.name)!r}" for f in fields(self))
+
+
+@dataclass(frozen=True)
+class RigOptions:
+    """Options of :func:`kinskel_usd.rig`.
+
+    Attributes
+    ----------
+    contraction : ContractionOptions
+    neighbours : int
+        k, the number of mesh vertices nearest a marker that stand for it (its
+        one-ring on the contracted mesh), clamped to [8, 30]. Default 16.
+    use_cache : bool
+        Reuse a contraction computed before for the same mesh. Default True.
+    cache_dir : str or None
+        Where contractions are kept; None = ``$KINSKEL_CACHE_DIR`` or
+        ``~/.cache/kinskel_usd``.
+    weights : str
+        ``"rigid"``: every point follows its nearest bone. Default ``"rigid"``.
+    """
+
+    contraction: ContractionOptions = field(default_factory=ContractionOptions)
+    neighbours: int = 16
+    use_cache: bool = True
+    cache_dir: str | None = None
+    weights: str = "rigid"

@@ -1,0 +1,167 @@
+"""The rig pipeline on plain data: mesh + markers -> skeleton + skin weights + report.
+
+USD-free: :mod:`kinskel_usd.api` reads a stage into :class:`~kinskel_usd.model.PolygonMesh`
+and :class:`~kinskel_usd.model.Markers`, calls :func:`rig_mesh`, and writes the result.
+"""
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import naming
+from .cache import ContractionCache, mesh_key
+from .errors import BadInputError
+from .geometry.contraction import contract
+from .geometry.correspondence import place_joints
+from .geometry.frames import joint_frames
+from .geometry.skeleton_graph import (cluster_links, connect_components, joint_clusters,
+                                      joint_tree, root_joint, topological_order)
+from .geometry.skinning import rigid_weights
+from .geometry.surface import prepare_surface
+from .model import Markers, PolygonMesh, RigReport, Skeleton, SkinWeights
+from .options import RigOptions
+
+#: Fewest markers that make a skeleton (one bone).
+MIN_MARKERS = 2
+
+
+@dataclass(frozen=True)
+class MeshRig:
+    """What :func:`rig_mesh` returns.
+
+    Attributes
+    ----------
+    skeleton : Skeleton
+        Joint names are the markers' names made valid, unique USD identifiers.
+    marker_names : tuple of str
+        The markers' own names, in skeleton order.
+    weights : SkinWeights
+        Per input point.
+    report : RigReport
+    """
+
+    skeleton: Skeleton
+    marker_names: tuple
+    weights: SkinWeights
+    report: RigReport
+
+
+class _Clock:
+    def __init__(self, timings):
+        self.timings = timings
+
+    def __call__(self, stage):
+        now = time.perf_counter()
+        self.timings[stage] = now - self._last
+        self._last = now
+
+    def start(self):
+        self._last = time.perf_counter()
+        return self
+
+
+def rig_mesh(mesh, markers, *, up=(0.0, 1.0, 0.0), options=None, progress=None):
+    """Build a skeleton inside a mesh from surface markers and bind the mesh to it.
+
+    Parameters
+    ----------
+    mesh : PolygonMesh
+        Points in the space the markers are given in (world space, input units).
+    markers : Markers
+    up : (3,) array_like
+        The asset's up direction.
+    options : RigOptions, optional
+    progress : callable(done, total, message), optional
+
+    Returns
+    -------
+    MeshRig
+
+    Raises
+    ------
+    BadInputError
+        Too few markers, or a mesh that cannot be used.
+    """
+    options = options or RigOptions()
+    if not isinstance(mesh, PolygonMesh) or not isinstance(markers, Markers):
+        raise TypeError("rig_mesh takes a PolygonMesh and Markers")
+    if len(markers) < MIN_MARKERS:
+        raise BadInputError(f"{mesh.name}: {len(markers)} marker(s) given; a skeleton needs at "
+                            f"least {MIN_MARKERS}")
+    report = RigReport(mesh=mesh.name)
+    clock = _Clock(report.timings).start()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        surface = prepare_surface(mesh.points, mesh.face_counts, mesh.face_indices, name=mesh.name)
+        if surface.dropped_triangles:
+            warnings.warn(f"{mesh.name}: dropped {surface.dropped_triangles} degenerate triangle(s)")
+        clock("intake")
+
+        contraction, report.cache = _contraction(surface, options, progress)
+        report.contraction = contraction.summary()
+        if not contraction.contracted:
+            warnings.warn(f"{mesh.name}: the mesh contracted only to area ratio "
+                          f"{contraction.area_ratio:.3g} ({contraction.stop_reason}); joints in "
+                          "limbs may sit off-centre")
+        clock("contraction")
+
+        up = np.asarray(up, dtype=np.float64)
+        placement = place_joints(surface.vertices, surface.triangles, contraction.vertices,
+                                 surface.to_normalised(markers.positions), markers.names,
+                                 up=up, neighbours=options.neighbours)
+        clock("joints")
+
+        labels = joint_clusters(surface.vertices, surface.triangles, contraction.vertices,
+                                placement.seeds)
+        links = cluster_links(surface.triangles, labels, len(markers))
+        links = connect_components(placement.positions, links, markers.names)
+        root = root_joint(markers.names, placement.positions, links)
+        parents = joint_tree(placement.positions, links, root, markers.names)
+        order = topological_order(parents, root)
+        clock("graph")
+
+        frames = joint_frames(placement.positions, parents, order,
+                              up=placement.axes.up, front=placement.axes.front)
+        bone_lengths = [np.linalg.norm(placement.positions[j] - placement.positions[p])
+                        for j, p in enumerate(parents) if p >= 0]
+        driver = rigid_weights(contraction.vertices, labels, frames, parents,
+                               leaf_length=float(np.median(bone_lengths)) if bone_lengths else 1.0)
+        clock("frames_and_weights")
+
+    report.warnings = [str(w.message) for w in caught]
+    for w in caught:
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+
+    # reorder parents before children and return to input units
+    new_index = np.empty(len(order), dtype=np.int64)
+    new_index[order] = np.arange(len(order))
+    ordered_parents = np.array([new_index[parents[j]] if parents[j] >= 0 else -1 for j in order])
+    world = frames[order].copy()
+    world[:, :3, 3] = surface.to_input_units(world[:, :3, 3])
+    names = tuple(naming.unique_identifiers([markers.names[j] for j in order]))
+    skeleton = Skeleton(names, ordered_parents, world)
+    point_driver = new_index[driver[surface.point_vertex]]
+    weights = SkinWeights(point_driver[:, None].astype(np.int64), np.ones((len(point_driver), 1)))
+    report.joints = [
+        {"name": names[i], "marker": markers.names[j],
+         "parent": names[ordered_parents[i]] if ordered_parents[i] >= 0 else None,
+         "position": world[i, :3, 3].tolist(), "placement": placement.methods[j]}
+        for i, j in enumerate(order)]
+    return MeshRig(skeleton, tuple(markers.names[j] for j in order), weights, report)
+
+
+def _contraction(surface, options, progress):
+    cache = ContractionCache(options.cache_dir) if options.use_cache else None
+    key = mesh_key(surface.vertices, surface.triangles, options.contraction.key())
+    if cache is not None:
+        found = cache.load(key, len(surface.vertices))
+        if found is not None:
+            return found, "hit"
+    result = contract(surface.vertices, surface.triangles, options=options.contraction,
+                      progress=progress)
+    if cache is not None:
+        cache.store(key, result)
+    return result, "miss" if cache is not None else "off"

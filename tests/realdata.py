@@ -1,0 +1,90 @@
+"""Real data from ../shared/data and markers clicked on it the way a user would."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+MESHES = DATA / "meshes"
+
+#: The 19 markers of the rig issue (MakeHuman / CMU names).
+MARKED = ("Hips", "Spine", "Spine1", "Neck", "Head") + tuple(
+    side + part for side in ("Left", "Right")
+    for part in ("Arm", "ForeArm", "Hand", "UpLeg", "Leg", "Foot", "ToeBase"))
+TRUNK = ("Hips", "Spine", "Spine1", "Neck", "Head")
+LIMBS = tuple(n for n in MARKED if n not in TRUNK)
+
+#: CMU parent of each marked joint, restricted to the marked joints.
+CMU_PARENTS = {
+    "Hips": None, "Spine": "Hips", "Spine1": "Spine", "Neck": "Spine1", "Head": "Neck",
+    **{f"{s}Arm": "Spine1" for s in ("Left", "Right")},
+    **{f"{s}ForeArm": f"{s}Arm" for s in ("Left", "Right")},
+    **{f"{s}Hand": f"{s}ForeArm" for s in ("Left", "Right")},
+    **{f"{s}UpLeg": "Hips" for s in ("Left", "Right")},
+    **{f"{s}Leg": f"{s}UpLeg" for s in ("Left", "Right")},
+    **{f"{s}Foot": f"{s}Leg" for s in ("Left", "Right")},
+    **{f"{s}ToeBase": f"{s}Foot" for s in ("Left", "Right")},
+}
+
+#: glTF sample rigs (Cesium Man, Rigged Figure) -> MakeHuman names
+GLTF_NAMES = {
+    "torso_joint_1": "Hips", "torso_joint_2": "Spine", "torso_joint_3": "Spine1",
+    "neck_joint_1": "Neck", "neck_joint_2": "Head",
+    **{f"arm_joint_{s[0]}_{k}": f"{s}{p}" for s in ("Left", "Right")
+       for k, p in ((1, "Arm"), (2, "ForeArm"), (3, "Hand"))},
+    **{f"leg_joint_{s[0]}_{k}": f"{s}{p}" for s in ("Left", "Right")
+       for k, p in ((1, "UpLeg"), (2, "Leg"), (3, "Foot"), (5, "ToeBase"))},
+}
+
+
+def need_data():
+    if not MESHES.is_dir():
+        pytest.skip(f"real data not found at {DATA} (clone ../shared beside the project)")
+
+
+def _load_obj_or_ply(path):
+    import trimesh
+
+    mesh = trimesh.load(path, process=False, force="mesh")
+    return np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64)
+
+
+#: name -> (mesh file, joints file, facing direction, up)
+BODIES = {
+    "mh_base_neutral": ("makehuman/mh_base_neutral.obj", "makehuman/mh_base_neutral.joints.json", (0, 0, 1)),
+    "mh_male_young_average": ("makehuman/mh_male_young_average.obj", "makehuman/mh_male_young_average.joints.json", (0, 0, 1)),
+    "mh_female_young_average": ("makehuman/mh_female_young_average.obj", "makehuman/mh_female_young_average.joints.json", (0, 0, 1)),
+    "mh_female_young_athletic": ("makehuman/mh_female_young_athletic.obj", "makehuman/mh_female_young_athletic.joints.json", (0, 0, 1)),
+    "cesium_man": ("cesiumman/CesiumMan.rest_mesh.ply", "cesiumman/CesiumMan.joints_named.json", (1, 0, 0)),
+    "rigged_figure": ("riggedfigure/RiggedFigure.rest_mesh.ply", "riggedfigure/RiggedFigure.joints_named.json", (0, 0, 1)),
+}
+
+
+def body(name):
+    """``(points, triangles, truth, front)``: a real body, its ground-truth joints (MakeHuman
+    names) and the direction it faces."""
+    need_data()
+    mesh_file, joints_file, front = BODIES[name]
+    points, triangles = _load_obj_or_ply(MESHES / mesh_file)
+    truth = json.loads((MESHES / joints_file).read_text())
+    truth = {GLTF_NAMES.get(k, k): np.array(v, float) for k, v in truth.items()}
+    return points, triangles, truth, np.array(front, float)
+
+
+def clicked_markers(points, triangles, truth, front, names=MARKED):
+    """Markers as a user clicks them: each true joint seen from the front, on the first
+    surface the viewing ray hits."""
+    from kinskel_usd.geometry.rays import ray_hits
+
+    front = np.asarray(front, float) / np.linalg.norm(front)
+    size = float(np.linalg.norm(np.ptp(points, axis=0)))
+    markers = {}
+    for name in names:
+        origin = truth[name] + front * 2 * size
+        hits = ray_hits(origin, -front, points, triangles)
+        assert len(hits), f"no surface in front of {name}"
+        markers[name] = origin - front * hits[0]
+    return markers
