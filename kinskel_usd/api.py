@@ -1,0 +1,191 @@
+"""What the CLI and pipeline hooks call.
+
+``rig(stage, ...)`` authors onto a ``Usd.Stage`` in memory (at its current edit target);
+``rig_file`` and ``import_mesh`` are the path-based forms. Nothing here prints: warnings
+go through :mod:`warnings` and into the result's report.
+"""
+from __future__ import annotations
+
+import json
+import time
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .errors import BadInputError
+from .marker_files import read_markers_json
+from .mesh_files import read_mesh_file
+from .model import Markers, Skeleton
+from .options import RigOptions
+from .rigging import MIN_MARKERS, rig_mesh
+
+
+@dataclass
+class RigResult:
+    """What :func:`rig` did.
+
+    Attributes
+    ----------
+    skeleton : Skeleton
+        Joint names, parents and bind transforms (world space).
+    skel_root, skeleton_path, mesh_path : str
+        Prim paths authored or bound.
+    report : dict
+        Joints, contraction figures, timings, warnings (the ``--report`` JSON).
+    warnings : list of str
+    """
+
+    skeleton: Skeleton
+    skel_root: str
+    skeleton_path: str
+    mesh_path: str
+    report: dict = field(default_factory=dict)
+    warnings: list = field(default_factory=list)
+
+    @property
+    def joints(self):
+        return self.report.get("joints", [])
+
+
+def rig(stage, *, markers=None, mesh=None, options=None, progress=None):
+    """Build a skeleton inside the body mesh of a stage and bind the mesh to it.
+
+    Parameters
+    ----------
+    stage : pxr.Usd.Stage
+        Authored at its current edit target.
+    markers : Markers, mapping or str/Path, optional
+        Markers in world space: a :class:`Markers`, ``{"Joint": [x, y, z]}``, or a JSON
+        file. Default: the stage's own marker prims (``KinskelJointMarkerAPI``).
+    mesh : str, optional
+        Prim path of the body mesh; default the stage's only mesh.
+    options : RigOptions, optional
+    progress : callable(done, total, message), optional
+
+    Returns
+    -------
+    RigResult
+
+    Raises
+    ------
+    BadInputError
+        No usable mesh, too few markers, a bad markers file.
+    """
+    from .usd.read import choose_mesh, read_markers, read_mesh, up_vector
+    from .usd.write import write_rig
+
+    started = time.perf_counter()
+    prim = choose_mesh(stage, mesh)
+    polygons, _ = read_mesh(prim)
+    found = _markers(markers) if markers is not None else read_markers(stage)
+    if len(found) < MIN_MARKERS:
+        raise BadInputError(f"{stage.GetRootLayer().identifier}: {len(found)} joint marker(s) "
+                            f"found; a skeleton needs at least {MIN_MARKERS} (add marker prims "
+                            "or pass --markers FILE.json)")
+    read_time = time.perf_counter() - started
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = rig_mesh(polygons, found, up=up_vector(stage), options=options, progress=progress)
+    started = time.perf_counter()
+    paths = write_rig(stage, prim, result.skeleton, result.weights)
+    report = result.report
+    report.timings = {"read": read_time, **report.timings, "author": time.perf_counter() - started}
+    report_dict = report.as_dict()
+    report_dict.update({"skel_root": str(paths.skel_root), "skeleton": str(paths.skeleton)})
+    messages = [str(w.message) for w in caught]
+    for w in caught:
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return RigResult(result.skeleton, str(paths.skel_root), str(paths.skeleton),
+                     str(paths.mesh), report_dict, messages)
+
+
+def _markers(markers):
+    if isinstance(markers, Markers):
+        return markers
+    if isinstance(markers, (str, Path)):
+        return read_markers_json(markers)
+    from .marker_files import markers_from_mapping
+
+    return markers_from_mapping(dict(markers))
+
+
+def rig_file(input_path, output_path, *, markers=None, mesh=None, report_path=None,
+             options=None, overwrite=False, progress=None):
+    """Rig a USD file and write the result to another file.
+
+    The output keeps everything the input composes to (flattened) and adds the rig. The
+    input is never modified; the output is written atomically.
+
+    Returns
+    -------
+    RigResult
+    """
+    from pxr import Usd
+
+    from .usd.output import check_output_path, save_layer
+    from .usd.read import open_stage
+
+    started = time.perf_counter()
+    check_output_path(output_path, inputs=[input_path], overwrite=overwrite)
+    source = open_stage(input_path)
+    stage = Usd.Stage.Open(source.Flatten())
+    opened = time.perf_counter() - started
+    result = rig(stage, markers=markers, mesh=mesh, options=options, progress=progress)
+    started = time.perf_counter()
+    save_layer(stage.GetRootLayer(), output_path)
+    result.report["timings_s"]["open"] = round(opened, 4)
+    result.report["timings_s"]["save"] = round(time.perf_counter() - started, 4)
+    result.report["input"], result.report["output"] = str(input_path), str(output_path)
+    if report_path:
+        write_report(result.report, report_path)
+    return result
+
+
+def write_report(report, path):
+    """Write a report dict as JSON (atomically)."""
+    import os
+    import tempfile
+
+    path = Path(path)
+    handle, temporary = tempfile.mkstemp(dir=path.resolve().parent, suffix=".json.tmp")
+    with os.fdopen(handle, "w", encoding="utf-8") as stream:
+        json.dump(report, stream, indent=2)
+    os.replace(temporary, path)
+
+
+def import_mesh(mesh_path, output_path, *, markers=None, up_axis="Y", meters_per_unit=0.01,
+                overwrite=False):
+    """Write a USD asset from a mesh file (OBJ, PLY, OFF, STL, glTF/GLB) and markers.
+
+    Parameters
+    ----------
+    mesh_path : str or Path
+    output_path : str or Path
+        .usda, .usdc, .usd or .usdz.
+    markers : str, Path, mapping or Markers, optional
+        In the mesh file's own coordinates (they are never rescaled).
+    up_axis : {"Y", "Z"}
+    meters_per_unit : float
+
+    Returns
+    -------
+    list of str
+        The mesh prim paths written.
+    """
+    from pxr import Sdf, Usd
+
+    from .usd.asset import build_asset
+    from .usd.output import check_output_path, save_layer
+
+    if str(up_axis).upper() not in ("Y", "Z"):
+        raise BadInputError(f"up axis must be Y or Z, got {up_axis!r}")
+    if not meters_per_unit > 0:
+        raise BadInputError(f"meters per unit must be positive, got {meters_per_unit!r}")
+    check_output_path(output_path, inputs=[mesh_path], overwrite=overwrite)
+    parts = read_mesh_file(mesh_path)
+    found = _markers(markers) if markers is not None else None
+    stage = Usd.Stage.CreateInMemory()
+    paths = build_asset(stage, Path(mesh_path).stem, parts, found, up_axis=str(up_axis),
+                        meters_per_unit=meters_per_unit)
+    save_layer(stage.GetRootLayer(), output_path)
+    return [str(p) for p in paths]

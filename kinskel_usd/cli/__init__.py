@@ -1,0 +1,1 @@
+"""The ``kinskel`` command: a thin layer over :mod:`kinskel_usd.api`."""

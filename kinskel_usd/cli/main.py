@@ -1,0 +1,74 @@
+"""``kinskel`` entry point: parse arguments, call the API, map errors to exit codes.
+
+Exit codes: 0 success, 1 failure, 2 bad input (a file, prim, marker or option that cannot be
+used). Errors are one line on stderr; ``--debug`` adds the traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import traceback
+import warnings
+
+from . import import_command, rig_command
+
+EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
+COMMANDS = (import_command, rig_command)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        self.print_usage(sys.stderr)
+        print(f"kinskel: error: {message}", file=sys.stderr)
+        raise SystemExit(EXIT_BAD_INPUT)
+
+
+def build_parser():
+    parser = _Parser(prog="kinskel", description="Skeletons inside human meshes from surface "
+                     "markers, written as UsdSkel.")
+    parser.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    parser.add_argument("--verbose", action="store_true", help="log what each stage does")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for command in COMMANDS:
+        command.add_parser(sub)
+    return parser
+
+
+def main(argv=None):
+    """Run ``kinskel`` with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
+    from ..errors import BadInputError, KinskelError
+
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as stop:
+        return int(stop.code or 0)
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
+                        format="kinskel: %(name)s: %(message)s")
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            code = args.run(args)
+        if not args.quiet:
+            for w in caught:
+                print(f"kinskel: warning: {w.message}", file=sys.stderr)
+        return code
+    except BadInputError as error:
+        return _fail(args, error, EXIT_BAD_INPUT)
+    except KinskelError as error:
+        return _fail(args, error, EXIT_FAILURE)
+    except KeyboardInterrupt:
+        print("kinskel: interrupted", file=sys.stderr)
+        return EXIT_FAILURE
+    except Exception as error:  # an unexpected failure is still one line, not a traceback
+        return _fail(args, f"internal error: {type(error).__name__}: {error}", EXIT_FAILURE)
+
+
+def _fail(args, error, code):
+    if getattr(args, "debug", False):
+        traceback.print_exc()
+    message = " ".join(str(error).split())
+    print(f"kinskel: error: {message}", file=sys.stderr)
+    return code

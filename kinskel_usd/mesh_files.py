@@ -1,0 +1,146 @@
+"""Reading mesh files (OBJ, PLY, OFF, STL, glTF/GLB) into plain polygon data.
+
+OBJ is read here, keeping its polygons, UVs and normals as authored. Every other format
+goes through trimesh, which triangulates; UVs and normals are kept where the file has them.
+Coordinates are never rescaled.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import BadInputError
+from .model import PolygonMesh
+
+#: Suffixes trimesh reads (beside .obj, read here).
+TRIMESH_SUFFIXES = (".ply", ".off", ".stl", ".glb", ".gltf")
+
+
+@dataclass(frozen=True)
+class FacePrimvar:
+    """A face-varying or vertex primvar: ``values`` ``(m, d)`` and, for face-varying,
+    one index into them per face corner (``indices``, or None when ``values`` are per point)."""
+
+    values: np.ndarray
+    indices: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class MeshPart:
+    """One mesh of a file: its polygons and optional UVs and normals."""
+
+    name: str
+    mesh: PolygonMesh
+    uvs: FacePrimvar | None = None
+    normals: FacePrimvar | None = None
+
+
+def read_mesh_file(path):
+    """Read a mesh file.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    list of MeshPart
+        One part for an OBJ file; one per mesh node for glTF.
+
+    Raises
+    ------
+    BadInputError
+        If the file is missing, unreadable or holds no faces.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise BadInputError(f"{path}: no such file")
+    suffix = path.suffix.lower()
+    if suffix == ".obj":
+        return [_read_obj(path)]
+    if suffix in TRIMESH_SUFFIXES:
+        return _read_with_trimesh(path)
+    raise BadInputError(f"{path}: unknown mesh format {suffix!r} (expected .obj, "
+                        + ", ".join(TRIMESH_SUFFIXES) + ")")
+
+
+def _obj_index(token, count, path, line):
+    index = int(token)
+    index = index - 1 if index > 0 else count + index
+    if not 0 <= index < count:
+        raise BadInputError(f"{path}:{line}: index {token} is outside 1..{count}")
+    return index
+
+
+def _read_obj(path):
+    points, uvs, normals = [], [], []
+    counts, corners, uv_corners, normal_corners = [], [], [], []
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace")
+    except OSError as error:
+        raise BadInputError(f"{path}: cannot read ({error.strerror})") from None
+    for number, raw in enumerate(text.splitlines(), start=1):
+        parts = raw.split()
+        if not parts:
+            continue
+        key = parts[0]
+        try:
+            if key == "v":
+                points.append([float(x) for x in parts[1:4]])
+            elif key == "vt":
+                uvs.append([float(x) for x in parts[1:3]])
+            elif key == "vn":
+                normals.append([float(x) for x in parts[1:4]])
+            elif key == "f":
+                face = [c.split("/") for c in parts[1:]]
+                if len(face) < 3:
+                    raise BadInputError(f"{path}:{number}: a face with fewer than 3 corners")
+                counts.append(len(face))
+                for corner in face:
+                    corners.append(_obj_index(corner[0], len(points), path, number))
+                    uv_corners.append(_obj_index(corner[1], len(uvs), path, number)
+                                      if len(corner) > 1 and corner[1] else -1)
+                    normal_corners.append(_obj_index(corner[2], len(normals), path, number)
+                                          if len(corner) > 2 and corner[2] else -1)
+        except ValueError:
+            raise BadInputError(f"{path}:{number}: cannot read {raw.strip()[:60]!r}") from None
+    if not counts:
+        raise BadInputError(f"{path}: no faces")
+    mesh = PolygonMesh(np.array(points, float), np.array(counts), np.array(corners), name=str(path))
+    uv_corners, normal_corners = np.array(uv_corners), np.array(normal_corners)
+    uv = FacePrimvar(np.array(uvs, float), uv_corners) if uvs and (uv_corners >= 0).all() else None
+    normal = (FacePrimvar(np.array(normals, float), normal_corners)
+              if normals and (normal_corners >= 0).all() else None)
+    return MeshPart(path.stem, mesh, uv, normal)
+
+
+def _read_with_trimesh(path):
+    import trimesh
+
+    try:
+        scene = trimesh.load(str(path), force="scene", process=False)
+    except Exception as error:  # trimesh raises many kinds; all mean "cannot read"
+        raise BadInputError(f"{path}: cannot read as a mesh ({type(error).__name__}: {error})") from None
+    parts = []
+    for node in scene.graph.nodes_geometry:
+        matrix, geometry_name = scene.graph[node]
+        geometry = scene.geometry[geometry_name]
+        if not isinstance(geometry, trimesh.Trimesh) or len(geometry.faces) == 0:
+            continue
+        matrix = np.asarray(matrix, float)
+        points = np.asarray(geometry.vertices, float) @ matrix[:3, :3].T + matrix[:3, 3]
+        faces = np.asarray(geometry.faces, np.int64)
+        mesh = PolygonMesh(points, np.full(len(faces), 3), faces.ravel(), name=f"{path}:{node}")
+        uv = getattr(geometry.visual, "uv", None)
+        uvs = FacePrimvar(np.asarray(uv, float)) if uv is not None and len(uv) == len(points) else None
+        normals = None
+        if "vertex_normals" in geometry._cache.cache:  # only normals the file had
+            n = np.asarray(geometry.vertex_normals, float) @ np.linalg.inv(matrix[:3, :3])
+            n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+            normals = FacePrimvar(n)
+        parts.append(MeshPart(str(node), mesh, uvs, normals))
+    if not parts:
+        raise BadInputError(f"{path}: no mesh with faces in the file")
+    return parts

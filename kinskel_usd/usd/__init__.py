@@ -1,0 +1,1 @@
+"""The only package that imports ``pxr``: reading meshes and markers, writing UsdSkel."""

@@ -1,0 +1,61 @@
+"""Writing layers to disk atomically: a temporary file beside the target, then a rename."""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+from pxr import Sdf, Tf, UsdUtils
+
+from ..errors import BadInputError, KinskelError
+
+SUFFIXES = (".usda", ".usdc", ".usd", ".usdz")
+
+
+def check_output_path(path, *, inputs=(), overwrite=False):
+    """Refuse an output path that cannot be written, or that would replace an input."""
+    path = Path(path)
+    if path.suffix.lower() not in SUFFIXES:
+        raise BadInputError(f"{path}: output must end in one of {', '.join(SUFFIXES)}")
+    folder = path.resolve().parent
+    if not folder.is_dir():
+        raise BadInputError(f"{path}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise BadInputError(f"{path}: folder {folder} is not writable")
+    for source in inputs:
+        if Path(source).resolve() == path.resolve() and not overwrite:
+            raise BadInputError(f"{path}: output is the input file; choose another path "
+                                "(or pass --overwrite)")
+    return path
+
+
+def save_layer(layer, path):
+    """Export ``layer`` to ``path`` (.usda, .usdc, .usd or .usdz) atomically."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    handle, temporary = tempfile.mkstemp(dir=path.resolve().parent, prefix=f".{path.stem}.",
+                                         suffix=suffix)
+    os.close(handle)
+    staging = None
+    try:
+        if suffix == ".usdz":
+            staging = temporary[:-5] + ".usdc"
+            _export(layer, staging)
+            if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(staging), temporary):
+                raise KinskelError(f"{path}: could not package usdz")
+        else:
+            _export(layer, temporary)
+        os.replace(temporary, path)
+    finally:
+        for leftover in (temporary, staging):
+            if leftover and os.path.exists(leftover):
+                os.remove(leftover)
+
+
+def _export(layer, filename):
+    try:
+        ok = layer.Export(filename)
+    except Tf.ErrorException as error:
+        raise KinskelError(f"{filename}: could not write ({error})") from None
+    if not ok:
+        raise KinskelError(f"{filename}: could not write")

@@ -1,0 +1,128 @@
+"""Reading what the rig needs from a stage: the body mesh, its markers, the up axis."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from pxr import Sdf, Tf, Usd, UsdGeom
+
+from ..errors import BadInputError
+from ..model import Markers, PolygonMesh
+from .convert import matrix_from_usd, transform_points
+from .schema import JOINT_ATTR, is_marker
+
+
+def open_stage(path):
+    """Open a USD file for reading, or raise BadInputError naming it."""
+    path = Path(path)
+    if not path.is_file():
+        raise BadInputError(f"{path}: no such file")
+    try:
+        layer = Sdf.Layer.FindOrOpen(str(path))
+    except Tf.ErrorException as error:
+        raise BadInputError(f"{path}: not a USD file ({_first_line(error)})") from None
+    if layer is None:
+        raise BadInputError(f"{path}: not a USD file")
+    return Usd.Stage.Open(layer, load=Usd.Stage.LoadAll)
+
+
+def _first_line(error):
+    text = str(error).strip().splitlines()
+    return text[-1].strip() if text else type(error).__name__
+
+
+def up_vector(stage):
+    """The stage's up axis as a unit vector."""
+    return np.array([0.0, 0.0, 1.0]) if UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z \
+        else np.array([0.0, 1.0, 0.0])
+
+
+def meshes(stage):
+    """Every Mesh prim on the stage, instance proxies included."""
+    return [p for p in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies())
+            if p.IsA(UsdGeom.Mesh)]
+
+
+def choose_mesh(stage, mesh_path=None):
+    """The body mesh: the prim at ``mesh_path``, or the stage's only mesh.
+
+    Raises
+    ------
+    BadInputError
+        No mesh, several without ``mesh_path``, a path that is not a mesh, or a mesh inside
+        an instance (a rigged character must not be instanced).
+    """
+    where = stage.GetRootLayer().identifier
+    if mesh_path:
+        prim = stage.GetPrimAtPath(Sdf.Path(str(mesh_path)))
+        if not prim or not prim.IsA(UsdGeom.Mesh):
+            raise BadInputError(f"{where}: <{mesh_path}> is not a Mesh prim")
+    else:
+        found = meshes(stage)
+        if not found:
+            raise BadInputError(f"{where}: the stage has no Mesh prim")
+        if len(found) > 1:
+            paths = ", ".join(str(p.GetPath()) for p in found[:4])
+            raise BadInputError(f"{where}: {len(found)} meshes ({paths}{', ...' if len(found) > 4 else ''}); "
+                                "name the body with --mesh")
+        prim = found[0]
+    if prim.IsInstanceProxy() or prim.IsInPrototype():
+        raise BadInputError(f"{where}: mesh <{prim.GetPath()}> is inside an instance; make it "
+                            "uninstanced (rigged characters must not be instanced)")
+    return prim
+
+
+def world_matrix(prim, time=Usd.TimeCode.Default()):
+    """The prim's local-to-world transform as a column-vector ``(4, 4)`` ndarray."""
+    return matrix_from_usd(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(time))
+
+
+def read_mesh(prim):
+    """The mesh's polygons with points in world space.
+
+    Returns
+    -------
+    (PolygonMesh, (4, 4) ndarray)
+        The mesh in world space and its local-to-world matrix.
+    """
+    mesh = UsdGeom.Mesh(prim)
+    name = str(prim.GetPath())
+    points = mesh.GetPointsAttr().Get()
+    counts = mesh.GetFaceVertexCountsAttr().Get()
+    indices = mesh.GetFaceVertexIndicesAttr().Get()
+    if points is None or len(points) == 0:
+        raise BadInputError(f"mesh <{name}> has no points")
+    if counts is None or len(counts) == 0 or indices is None:
+        raise BadInputError(f"mesh <{name}> has no faces")
+    local = np.array(points, dtype=np.float64)
+    if not np.isfinite(local).all():
+        bad = int(np.flatnonzero(~np.isfinite(local).all(axis=1))[0])
+        raise BadInputError(f"mesh <{name}>: point {bad} is not finite")
+    matrix = world_matrix(prim)
+    polygons = PolygonMesh(transform_points(matrix, local), np.array(counts), np.array(indices),
+                           name=name)
+    return polygons, matrix
+
+
+def read_markers(stage):
+    """Joint markers on the stage, at their prims' world-space translations.
+
+    A marker is a prim with ``KinskelJointMarkerAPI`` applied (or a ``kinskel:joint`` value
+    authored, for files read without the plugin); its joint name is that value, or the
+    prim's name when the value is empty.
+    """
+    names, positions, where = [], [], {}
+    for prim in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies()):
+        if not is_marker(prim):
+            continue
+        attr = prim.GetAttribute(JOINT_ATTR)
+        name = (attr.Get() if attr else None) or prim.GetName()
+        if name in where:
+            raise BadInputError(f"markers <{where[name]}> and <{prim.GetPath()}> both mark joint {name!r}")
+        where[name] = prim.GetPath()
+        names.append(name)
+        if prim.IsA(UsdGeom.Xformable):
+            positions.append(world_matrix(prim)[:3, 3])
+        else:
+            raise BadInputError(f"marker <{prim.GetPath()}> is not an Xformable prim")
+    return Markers(tuple(names), np.array(positions).reshape(-1, 3))

@@ -1,0 +1,40 @@
+"""The codeless ``KinskelJointMarkerAPI`` schema for joint markers.
+
+Registered with usd-core's plugin registry when :mod:`kinskel_usd` is imported. The
+schema files live in the project's top-level ``schemas/`` folder, shipped in the package
+as ``kinskel_usd.schemas``. Files written with markers stay readable without the plugin:
+every value is authored explicitly and read back by attribute name.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from pxr import Plug, Usd
+
+MARKER_API = "KinskelJointMarkerAPI"
+JOINT_ATTR = "kinskel:joint"
+
+
+def schema_folder():
+    """The folder holding ``plugInfo.json`` and ``generatedSchema.usda``."""
+    try:
+        from importlib.resources import files
+
+        folder = Path(str(files("kinskel_usd.schemas")))
+        if (folder / "plugInfo.json").is_file():
+            return folder
+    except (ModuleNotFoundError, TypeError):
+        pass
+    return Path(__file__).resolve().parents[2] / "schemas"
+
+
+def register():
+    """Register the schema plugin (idempotent). Returns whether the schema is known."""
+    Plug.Registry().RegisterPlugins(str(schema_folder()))
+    return Usd.SchemaRegistry().FindAppliedAPIPrimDefinition(MARKER_API) is not None
+
+
+def is_marker(prim):
+    """Whether a prim is a joint marker (schema applied, or the attribute authored)."""
+    return MARKER_API in prim.GetAppliedSchemas() or (
+        prim.HasAttribute(JOINT_ATTR) and prim.GetAttribute(JOINT_ATTR).HasAuthoredValue())
