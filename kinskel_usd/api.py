@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import BadInputError
+from .files import write_text
 from .marker_files import read_markers_json
 from .mesh_files import read_mesh_file
 from .model import Markers, Skeleton
@@ -143,14 +144,7 @@ def rig_file(input_path, output_path, *, markers=None, mesh=None, report_path=No
 
 def write_report(report, path):
     """Write a report dict as JSON (atomically)."""
-    import os
-    import tempfile
-
-    path = Path(path)
-    handle, temporary = tempfile.mkstemp(dir=path.resolve().parent, suffix=".json.tmp")
-    with os.fdopen(handle, "w", encoding="utf-8") as stream:
-        json.dump(report, stream, indent=2)
-    os.replace(temporary, path)
+    write_text(path, json.dumps(report, indent=2) + "\n")
 
 
 def import_mesh(mesh_path, output_path, *, markers=None, up_axis="Y", meters_per_unit=0.01,

@@ -10,11 +10,11 @@ import hashlib
 import json
 import logging
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from .files import replacing
 from .geometry.contraction import Contraction
 
 log = logging.getLogger(__name__)
@@ -75,9 +75,8 @@ class ContractionCache:
             "history": contraction.history})
         try:
             self.folder.mkdir(parents=True, exist_ok=True)
-            handle, temporary = tempfile.mkstemp(dir=self.folder, suffix=".npz.tmp")
-            with os.fdopen(handle, "wb") as stream:
-                np.savez(stream, vertices=contraction.vertices, info=np.array(info))
-            os.replace(temporary, self._path(key))
+            with replacing(self._path(key)) as temporary:
+                with open(temporary, "wb") as stream:
+                    np.savez(stream, vertices=contraction.vertices, info=np.array(info))
         except OSError as error:
             log.warning("could not write the contraction cache in %s: %s", self.folder, error)

@@ -77,14 +77,6 @@ def body(name):
 def clicked_markers(points, triangles, truth, front, names=MARKED):
     """Markers as a user clicks them: each true joint seen from the front, on the first
     surface the viewing ray hits."""
-    from kinskel_usd.geometry.rays import ray_hits
+    from kinskel_usd.geometry.correspondence import markers_seen_from
 
-    front = np.asarray(front, float) / np.linalg.norm(front)
-    size = float(np.linalg.norm(np.ptp(points, axis=0)))
-    markers = {}
-    for name in names:
-        origin = truth[name] + front * 2 * size
-        hits = ray_hits(origin, -front, points, triangles)
-        assert len(hits), f"no surface in front of {name}"
-        markers[name] = origin - front * hits[0]
-    return markers
+    return markers_seen_from(front, points, triangles, {n: truth[n] for n in names})

@@ -283,3 +283,40 @@ def _curve_depth(entry, direction, length, contracted, knn_centre):
         if abs(curve_direction @ direction) < ACROSS_CURVE:
             return length / 2, "cross-section"
     return float(np.median(along[band])), "contracted"
+
+
+def markers_seen_from(front, vertices, triangles, joints):
+    """Where a person looking along ``-front`` would click to mark each joint.
+
+    The inverse of :func:`place_joints`, for making markers from known joints (the sample
+    humanoid, tests on bodies with ground-truth joints): each joint is seen from in front
+    of the body and marked on the first surface the viewing ray meets.
+
+    Parameters
+    ----------
+    front : (3,) float64 ndarray
+        The direction the body faces.
+    vertices : (v, 3) float64 ndarray
+    triangles : (t, 3) int64 ndarray
+    joints : dict of str to (3,) ndarray
+
+    Returns
+    -------
+    dict of str to (3,) ndarray
+
+    Raises
+    ------
+    ValueError
+        If a joint has no surface in front of it.
+    """
+    front = np.asarray(front, dtype=np.float64)
+    front = front / np.linalg.norm(front)
+    reach = 2.0 * float(np.linalg.norm(np.ptp(vertices, axis=0)))
+    markers = {}
+    for name, joint in joints.items():
+        origin = np.asarray(joint, dtype=np.float64) + front * reach
+        hits = ray_crossings(origin, -front, vertices, triangles)[0]
+        if len(hits) == 0:
+            raise ValueError(f"no surface in front of joint {name!r}")
+        markers[name] = origin - front * hits[0]
+    return markers

@@ -2,12 +2,12 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 from pxr import Sdf, Tf, UsdUtils
 
 from ..errors import BadInputError, KinskelError
+from ..files import replacing
 
 SUFFIXES = (".usda", ".usdc", ".usd", ".usdz")
 
@@ -32,24 +32,18 @@ def check_output_path(path, *, inputs=(), overwrite=False):
 def save_layer(layer, path):
     """Export ``layer`` to ``path`` (.usda, .usdc, .usd or .usdz) atomically."""
     path = Path(path)
-    suffix = path.suffix.lower()
-    handle, temporary = tempfile.mkstemp(dir=path.resolve().parent, prefix=f".{path.stem}.",
-                                         suffix=suffix)
-    os.close(handle)
-    staging = None
-    try:
-        if suffix == ".usdz":
+    with replacing(path) as temporary:
+        if path.suffix.lower() == ".usdz":
             staging = temporary[:-5] + ".usdc"
-            _export(layer, staging)
-            if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(staging), temporary):
-                raise KinskelError(f"{path}: could not package usdz")
+            try:
+                _export(layer, staging)
+                if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(staging), temporary):
+                    raise KinskelError(f"{path}: could not package usdz")
+            finally:
+                if os.path.exists(staging):
+                    os.remove(staging)
         else:
             _export(layer, temporary)
-        os.replace(temporary, path)
-    finally:
-        for leftover in (temporary, staging):
-            if leftover and os.path.exists(leftover):
-                os.remove(leftover)
 
 
 def _export(layer, filename):
