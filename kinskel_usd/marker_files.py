@@ -47,8 +47,11 @@ def markers_from_mapping(data, *, source="markers"):
                             f"got {type(data).__name__}")
     names, positions = [], []
     for name, value in data.items():
-        ok = (isinstance(value, (list, tuple)) and len(value) == 3
-              and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value))
+        if not isinstance(name, str):
+            raise BadInputError(f"{source}: marker names must be strings, got {name!r}")
+        ok = isinstance(value, (list, tuple, np.ndarray)) and len(value) == 3 and all(
+            isinstance(x, (int, float, np.number)) and not isinstance(x, (bool, np.bool_))
+            for x in value)
         if not ok:
             raise BadInputError(f"{source}: marker {name!r} must be [x, y, z] numbers, got {value!r}")
         if not all(math.isfinite(x) for x in value):

@@ -16,8 +16,8 @@ class ContractionOptions:
     Attributes
     ----------
     initial_contraction_weight : float
-        W_L at the first iteration, times ``1 / sqrt(mean one-ring area)`` of the
-        normalised mesh. Default 0.3.
+        W_L at the first iteration, in units of the mesh's resolution: times the
+        bounding-box diagonal over ``sqrt(mean one-ring area)``. Default 0.3.
     contraction_growth : float
         s_L, the factor W_L grows by each iteration. Default 3.
     max_contraction_weight : float

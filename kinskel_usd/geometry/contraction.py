@@ -83,8 +83,8 @@ def contract(vertices, triangles, *, options=None, progress=None):
     Parameters
     ----------
     vertices : (v, 3) float64 ndarray
-        Best given normalised (bounding-box diagonal 1); the weights below are scaled by
-        the mesh's own mean one-ring area, so any scale works.
+        In any units: the weights are scaled by the mesh's own resolution (its
+        bounding-box diagonal over the square root of its mean one-ring area).
     triangles : (t, 3) int64 ndarray
     options : ContractionOptions, optional
     progress : callable(done, total, message), optional
@@ -114,7 +114,10 @@ def contract(vertices, triangles, *, options=None, progress=None):
     volume0 = abs(enclosed_volume(vertices, triangles)) if closed else 0.0
     if volume0 <= 0:
         closed = False
-    unit = 1.0 / np.sqrt(max(areas0.mean(), 1e-300))
+    # W_L in units of the mesh's own resolution (diagonal over edge length), which makes
+    # the result independent of the mesh's units
+    diagonal = float(np.linalg.norm(np.ptp(vertices, axis=0)))
+    unit = diagonal / np.sqrt(max(areas0.mean(), 1e-300))
     contraction_weight = options.initial_contraction_weight * unit
     max_weight = options.max_contraction_weight * unit
     attraction = np.full(len(vertices), float(options.attraction_weight))

@@ -1,0 +1,58 @@
+import numpy as np
+import pytest
+
+from kinskel_usd.errors import BadInputError
+from kinskel_usd.geometry.surface import prepare_surface, triangulate
+from kinskel_usd.model import Markers, PolygonMesh
+
+
+def test_triangulate_fans_quads_and_ngons():
+    counts = np.array([3, 4, 5])
+    indices = np.arange(12)
+    triangles, face = triangulate(counts, indices)
+    assert triangles.tolist() == [[0, 1, 2], [3, 4, 5], [3, 5, 6], [7, 8, 9], [7, 9, 10], [7, 10, 11]]
+    assert face.tolist() == [0, 1, 1, 2, 2, 2]
+
+
+def test_weld_merges_duplicates_and_maps_every_point_back():
+    # two triangles of a square, the shared edge's points duplicated
+    points = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [1, 1, 0], [0, 1, 0], [0, 0, 0]], float)
+    surface = prepare_surface(points, [3, 3], [0, 1, 2, 3, 4, 5])
+    assert len(surface.vertices) == 4
+    assert np.allclose(surface.to_input_units(surface.vertices[surface.point_vertex]), points)
+
+
+def test_degenerate_faces_are_dropped_and_counted():
+    points = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [2, 0, 0]], float)
+    # second face is collinear (zero area), third repeats a vertex
+    surface = prepare_surface(points, [3, 3, 3], [0, 1, 2, 0, 1, 3, 0, 0, 2])
+    assert len(surface.triangles) == 1
+    assert surface.dropped_triangles == 2
+    # the point only used by dropped faces still maps to a vertex
+    assert surface.point_vertex.shape == (4,)
+
+
+def test_scale_is_normalised_and_input_untouched():
+    points = np.random.default_rng(0).normal(size=(10, 3)) * 1000
+    before = points.copy()
+    surface = prepare_surface(points, [3] * 3, [0, 1, 2, 3, 4, 5, 6, 7, 8])
+    assert np.array_equal(points, before)
+    assert np.isclose(np.linalg.norm(np.ptp(surface.vertices, axis=0)), 1.0)
+
+
+def test_polygon_mesh_checks_its_input():
+    with pytest.raises(BadInputError, match="not finite"):
+        PolygonMesh([[0, 0, np.nan], [1, 0, 0], [0, 1, 0]], [3], [0, 1, 2], name="m")
+    with pytest.raises(BadInputError, match="no faces"):
+        PolygonMesh([[0, 0, 0]], [], [], name="m")
+    with pytest.raises(BadInputError, match="outside"):
+        PolygonMesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [3], [0, 1, 5], name="m")
+    with pytest.raises(BadInputError, match="fewer than 3"):
+        PolygonMesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [2, 1], [0, 1, 2], name="m")
+
+
+def test_markers_refuse_duplicates_and_bad_shapes():
+    with pytest.raises(BadInputError, match="marked twice"):
+        Markers(("Hips", "Hips"), [[0, 0, 0], [1, 0, 0]])
+    with pytest.raises(BadInputError, match="2 names but 1"):
+        Markers(("Hips", "Spine"), [[0, 0, 0]])
