@@ -20,7 +20,7 @@ import scipy.sparse.linalg as spla
 from ..errors import ContractionError
 from ..options import ContractionOptions
 from .laplacian import cotangent_laplacian, one_ring_areas
-from .surface import enclosed_volume
+from .surface import edge_uses, enclosed_volume
 
 #: Contraction counts as started once the area is below this fraction of the original;
 #: only then may a rising area stop it (noise on dirty meshes makes the area wobble first).
@@ -71,10 +71,7 @@ class Contraction:
 
 def is_closed(triangles):
     """Whether every edge is shared by exactly two triangles."""
-    edges = np.sort(np.concatenate(
-        [triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]), axis=1)
-    _, counts = np.unique(edges, axis=0, return_counts=True)
-    return bool((counts == 2).all())
+    return bool((edge_uses(triangles)[1] == 2).all())
 
 
 def contract(vertices, triangles, *, options=None, progress=None):
@@ -136,7 +133,9 @@ def contract(vertices, triangles, *, options=None, progress=None):
                                         row_cap=options.row_cap)
         system = (contraction_weight ** 2) * (laplacian.T @ laplacian) + sp.diags(attraction ** 2)
         rhs = (attraction ** 2)[:, None] * current
-        solved = spla.splu(system.tocsc()).solve(rhs)
+        # the system is symmetric positive definite: no pivoting, a symmetric ordering
+        solved = spla.splu(system.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                           options={"SymmetricMode": True}).solve(rhs)
         if not np.isfinite(solved).all():
             if iteration == 1:
                 raise ContractionError("contraction produced non-finite points at the first iteration")

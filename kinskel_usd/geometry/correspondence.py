@@ -23,7 +23,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .. import naming
-from .rays import ray_crossings
+from .rays import RayCaster
 from .surface import enclosed_volume, vertex_normals
 
 #: The contracted curve counts as passing under a marker when it comes this close to the
@@ -130,10 +130,10 @@ def body_axes(vertices, up, names=(), positions=None):
     return BodyAxes(up, front, np.cross(up, front), sign != 0.0)
 
 
-def _inside_spans(point, direction, vertices, triangles, reach, outward):
+def _inside_spans(point, direction, rays, reach, outward):
     """The stretches of the line ``point + s * direction`` inside the surface, as
     ``(start, end)`` pairs of ``s`` in ascending order."""
-    hits, entering = ray_crossings(point - direction * reach, direction, vertices, triangles)
+    hits, entering = rays.crossings(point - direction * reach, direction)
     if not outward:
         entering = ~entering
     hits = hits - reach
@@ -152,14 +152,14 @@ def _inside_spans(point, direction, vertices, triangles, reach, outward):
     return spans
 
 
-def _cross_section(point, direction, vertices, triangles, reach, outward, *, widest=False):
+def _cross_section(point, direction, rays, reach, outward, *, widest=False):
     """A stretch of the line through ``point`` inside the body.
 
     The stretch that starts nearest ``point``, or with ``widest`` the longest one (the
     neck, not the chin in front of it). Returns ``(entry, length)``: the entry point on the
     surface and the length inside, or ``(point, 0.0)`` when the line misses the body.
     """
-    spans = _inside_spans(point, direction, vertices, triangles, reach, outward)
+    spans = _inside_spans(point, direction, rays, reach, outward)
     if not spans:
         return point, 0.0
     if widest:
@@ -175,7 +175,7 @@ def place_joints(vertices, triangles, contracted, markers, names, *, up, neighbo
     Parameters
     ----------
     vertices : (v, 3) float64 ndarray
-        The rest surface (normalised units).
+        The rest surface, in any units (normalised ones keep the numbers tame).
     triangles : (t, 3) int64 ndarray
     contracted : (v, 3) float64 ndarray
         The same vertices after :func:`~kinskel_usd.geometry.contraction.contract`.
@@ -199,19 +199,21 @@ def place_joints(vertices, triangles, contracted, markers, names, *, up, neighbo
     tree = cKDTree(vertices)
     distances, seeds = tree.query(markers, k=k)
     seeds, distances = np.atleast_2d(seeds), np.atleast_2d(distances)
-    reach = 2.0 * float(np.linalg.norm(np.ptp(vertices, axis=0)))
+    size = float(np.linalg.norm(np.ptp(vertices, axis=0)))
+    reach = 2.0 * size
     outward = enclosed_volume(vertices, triangles) >= 0
+    rays = RayCaster(vertices, triangles)
     positions, methods = [], []
     for j, (name, point) in enumerate(zip(names, markers)):
-        if distances[j, 0] > FAR_FROM_SURFACE:
-            warnings.warn(f"marker {name!r} is {distances[j, 0]:.3g} (of the mesh's size) away "
-                          "from the surface; its joint may be misplaced", stacklevel=2)
+        if distances[j, 0] > FAR_FROM_SURFACE * size:
+            warnings.warn(f"marker {name!r} is {distances[j, 0] / size:.3g} of the mesh's size "
+                          "away from the surface; its joint may be misplaced", stacklevel=2)
         role = naming.role(name)
         thick = role in naming.THICK_ROLES
         normal = normals[seeds[j][:NORMAL_NEIGHBOURS]].sum(axis=0)
         normal = normal / max(np.linalg.norm(normal), 1e-300)
-        direction, entry, length = _viewing_line(point, normal, axes, vertices, triangles,
-                                                 reach, outward, widest=thick)
+        direction, entry, length = _viewing_line(point, normal, axes, rays, reach, outward,
+                                                 widest=thick)
         knn_centre = contracted[seeds[j]].mean(axis=0)
         if length == 0:  # the line misses the body (open mesh, marker off the surface)
             positions.append(knn_centre)
@@ -237,7 +239,7 @@ def place_joints(vertices, triangles, contracted, markers, names, *, up, neighbo
     return JointPlacement(np.array(positions), tuple(methods), own, axes)
 
 
-def _viewing_line(point, normal, axes, vertices, triangles, reach, outward, *, widest):
+def _viewing_line(point, normal, axes, rays, reach, outward, *, widest):
     """The line a marker was clicked along: the body's front-back axis, unless the marker
     sits on a flank (see ``FACING_SIDE``) or that line misses the body, then the surface
     normal.
@@ -245,12 +247,10 @@ def _viewing_line(point, normal, axes, vertices, triangles, reach, outward, *, w
     Returns ``(direction into the body, entry point, length inside)``.
     """
     facing = -axes.front if axes.front @ normal > 0 else axes.front
-    entry, length = _cross_section(point, facing, vertices, triangles, reach, outward,
-                                   widest=widest)
+    entry, length = _cross_section(point, facing, rays, reach, outward, widest=widest)
     if abs(axes.left @ normal) < FACING_SIDE and length > 0:
         return facing, entry, length
-    side_entry, side_length = _cross_section(point, -normal, vertices, triangles, reach, outward,
-                                             widest=widest)
+    side_entry, side_length = _cross_section(point, -normal, rays, reach, outward, widest=widest)
     if length >= SIDE_CHORD * side_length and length > 0:
         return facing, entry, length
     return -normal, side_entry, side_length
@@ -312,10 +312,11 @@ def markers_seen_from(front, vertices, triangles, joints):
     front = np.asarray(front, dtype=np.float64)
     front = front / np.linalg.norm(front)
     reach = 2.0 * float(np.linalg.norm(np.ptp(vertices, axis=0)))
+    rays = RayCaster(vertices, triangles)
     markers = {}
     for name, joint in joints.items():
         origin = np.asarray(joint, dtype=np.float64) + front * reach
-        hits = ray_crossings(origin, -front, vertices, triangles)[0]
+        hits = rays.crossings(origin, -front)[0]
         if len(hits) == 0:
             raise ValueError(f"no surface in front of joint {name!r}")
         markers[name] = origin - front * hits[0]

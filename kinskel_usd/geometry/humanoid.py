@@ -281,6 +281,8 @@ def make_humanoid(*, height=1.75, arm_angle=45.0, cell=0.0125):
     hi = everything.max(axis=0) + 0.16 * scale
     counts = np.ceil((hi - lo) / spacing).astype(int) + 1
     axes = [lo[i] + spacing * np.arange(counts[i]) for i in range(3)]
+    axes[0] = spacing * (np.arange(counts[0]) - (counts[0] - 1) / 2)  # symmetric left/right
+    lo[0] = axes[0][0]
     values = body_distance(axes, joints, scale)
     points, quads = surface_nets(values, lo, spacing)
     floor = points[:, 1].min()

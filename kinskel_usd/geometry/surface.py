@@ -159,10 +159,19 @@ def vertex_normals(vertices, triangles):
     return normals / np.where(length > 0, length, 1.0)
 
 
+def edge_uses(triangles):
+    """Undirected edges ``(e, 2)`` with ``e[:, 0] < e[:, 1]``, and how many triangles use each."""
+    triangles = np.asarray(triangles, dtype=np.int64)
+    edges = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
+    low, high = edges.min(axis=1), edges.max(axis=1)
+    stride = int(high.max()) + 1 if len(high) else 1
+    keys, counts = np.unique(low * stride + high, return_counts=True)
+    return np.stack([keys // stride, keys % stride], axis=1), counts
+
+
 def unique_edges(triangles):
     """Undirected edges ``(e, 2)`` with ``e[:, 0] < e[:, 1]``."""
-    edges = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
-    return np.unique(np.sort(edges, axis=1), axis=0)
+    return edge_uses(triangles)[0]
 
 
 def enclosed_volume(vertices, triangles):

@@ -1,0 +1,106 @@
+"""The kinskel command, through main() and as the installed executable."""
+import hashlib
+import json
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from kinskel_usd.cli.main import main
+from realdata import MESHES, need_data
+from usdcheck import assert_valid_usdskel
+
+
+@pytest.fixture(scope="module")
+def sample_asset(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("sample")
+    assert main(["--quiet", "sample", "-o", str(folder)]) == 0
+    return folder / "humanoid.usda"
+
+
+def test_rig_the_sample_writes_a_valid_rig_and_report(sample_asset, tmp_path, capsys):
+    output, report = tmp_path / "rigged.usda", tmp_path / "rig.json"
+    before = hashlib.sha256(sample_asset.read_bytes()).hexdigest()
+    assert main(["rig", str(sample_asset), "-o", str(output), "--report", str(report)]) == 0
+    assert "19 joints" in capsys.readouterr().out
+    assert_valid_usdskel(output)
+    assert len(json.loads(report.read_text())["joints"]) == 19
+    assert hashlib.sha256(sample_asset.read_bytes()).hexdigest() == before
+
+
+def test_import_then_rig_a_real_obj(tmp_path):
+    need_data()
+    markers = {"LeftLeg": [1.58, -3.69, 0.95], "LeftFoot": [2.2, -7.45, 0.7],
+               "LeftUpLeg": [1.1, 0.49, 1.3], "Hips": [0.0, 0.73, 1.4]}
+    (tmp_path / "m.json").write_text(json.dumps(markers))
+    asset, output = tmp_path / "body.usda", tmp_path / "rigged.usda"
+    assert main(["import", str(MESHES / "makehuman/mh_base_neutral.obj"), "--markers",
+                 str(tmp_path / "m.json"), "--up-axis", "Y", "--meters-per-unit", "0.1",
+                 "-o", str(asset)]) == 0
+    assert main(["rig", str(asset), "-o", str(output)]) == 0
+    assert_valid_usdskel(output)
+
+
+@pytest.mark.parametrize("arguments, message", [
+    (["rig", "missing.usda", "-o", "out.usda"], "missing.usda: no such file"),
+    (["rig", "{asset}", "-o", "{asset}"], "output is the input file"),
+    (["rig", "{asset}", "-o", "nowhere/out.usda"], "does not exist"),
+    (["rig", "{asset}", "-o", "out.txt"], "output must end in"),
+    (["rig", "{asset}", "-o", "out.usda", "--mesh", "/Nope"], "</Nope> is not a Mesh prim"),
+    (["rig", "{asset}", "-o", "out.usda", "--markers", "{bad_json}"], "not JSON"),
+    (["rig", "{asset}", "-o", "out.usda", "--markers", "{one_marker}"], "needs at least 2"),
+    (["rig", "{not_usd}", "-o", "out.usda"], "not a USD file"),
+    (["import", "{not_usd}", "-o", "out.usda"], "unknown mesh format"),
+])
+def test_bad_input_is_one_line_and_exit_code_2(arguments, message, sample_asset, tmp_path,
+                                               capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "bad.json").write_text("{not json")
+    (tmp_path / "one.json").write_text(json.dumps({"Hips": [0, 1, 0]}))
+    (tmp_path / "notes.txt").write_text("hello")
+    asset = tmp_path / "asset.usda"
+    shutil.copy(sample_asset, asset)
+    values = {"asset": str(asset), "bad_json": "bad.json", "one_marker": "one.json",
+              "not_usd": "notes.txt"}
+    before = asset.read_bytes()
+    code = main([a.format(**values) for a in arguments])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert len(err) == 1 and message in err[0] and "Traceback" not in err[0], err
+    assert asset.read_bytes() == before
+    assert not (tmp_path / "out.usda").exists()
+
+
+def test_installed_command_runs():
+    exe = shutil.which("kinskel")
+    if exe is None:
+        pytest.skip("the kinskel command is not installed in this environment")
+    done = subprocess.run([exe, "--help"], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0 and "rig" in done.stdout
+
+
+def test_module_entry_point_reports_errors_with_exit_code(tmp_path):
+    done = subprocess.run([sys.executable, "-m", "kinskel_usd", "rig", str(tmp_path / "x.usda"),
+                           "-o", str(tmp_path / "y.usda")], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 2
+    assert done.stderr.strip().count("\n") == 0 and "no such file" in done.stderr
+
+
+def test_committed_sample_is_what_the_generator_writes(tmp_path):
+    """samples/ holds only what the project generates, and is not stale."""
+    from pathlib import Path
+
+    import numpy as np
+    from pxr import Usd, UsdGeom
+
+    committed = Path(__file__).resolve().parents[1] / "samples" / "humanoid.usda"
+    assert main(["--quiet", "sample", "-o", str(tmp_path)]) == 0
+    meshes = []
+    for path in (committed, tmp_path / "humanoid.usda"):
+        mesh = UsdGeom.Mesh(Usd.Stage.Open(str(path)).GetPrimAtPath("/Humanoid/Body"))
+        meshes.append((np.array(mesh.GetPointsAttr().Get()),
+                       np.array(mesh.GetFaceVertexIndicesAttr().Get())))
+    assert np.array_equal(meshes[0][1], meshes[1][1])
+    assert np.allclose(meshes[0][0], meshes[1][0], atol=1e-6)

@@ -1,0 +1,96 @@
+import numpy as np
+import pytest
+
+from kinskel_usd.geometry.contraction import contract
+from kinskel_usd.geometry.correspondence import body_axes, markers_seen_from, place_joints
+from kinskel_usd.geometry.surface import triangulate
+from kinskel_usd.sample import sample_humanoid
+from shapes import bent_tube, capped_cylinder
+
+UP = np.array([0.0, 1.0, 0.0])
+
+
+def _surface_point(points, triangles, joint, direction):
+    return markers_seen_from(direction, points, triangles, {"j": joint})["j"]
+
+
+def test_a_marker_anywhere_around_a_straight_limb_gives_the_axis_point():
+    points, triangles = capped_cylinder(radius=1.0, length=12.0, rings=60)
+    # make the body wider than deep so that front-back is found along z
+    points = points * [1.0, 1.0, 0.8]
+    contracted = contract(points, triangles).vertices
+    joint = np.array([0.0, 6.0, 0.0])
+    for direction in ([0, 0, 1.0], [0, 0, -1.0]):
+        marker = _surface_point(points, triangles, joint, np.array(direction))
+        placed = place_joints(points, triangles, contracted, marker[None], ["LeftLeg"], up=UP)
+        assert np.linalg.norm(placed.positions[0] - joint) < 0.05
+
+
+def test_a_marker_in_the_crease_of_a_bent_limb_finds_the_bend():
+    # two arms side by side (along z), each bent forwards (towards -x) at the elbow, so
+    # that the body is thinnest front to back (x) as a body is
+    arm, triangles, elbow = bent_tube(radius=0.5, length=8.0, angle=70.0, rings=80)
+    points = np.concatenate([arm + [0, 0, 5], arm - [0, 0, 5]])
+    triangles = np.concatenate([triangles, triangles + len(arm)])
+    contracted = contract(points, triangles).vertices
+    joint = elbow + [0, 0, 5]
+    marker = _surface_point(points, triangles, joint, np.array([-1.0, 0, 0]))
+    placed = place_joints(points, triangles, contracted, marker[None], ["LeftForeArm"], up=UP)
+    assert placed.methods[0] == "contracted"
+    # on the viewing line, inside the tube; contraction cuts the corner of a 70 degree bend,
+    # so the joint sits towards the crease by about 0.64 of the radius (measured)
+    assert np.allclose(placed.positions[0][1:], joint[1:], atol=1e-9)
+    assert np.linalg.norm(placed.positions[0] - joint) < 0.35  # radius 0.5
+
+
+def test_body_axes_of_the_humanoid_face_front_and_know_it():
+    mesh, markers, _ = sample_humanoid()
+    axes = body_axes(mesh.points, UP, markers.names, markers.positions)
+    assert axes.facing_known
+    assert np.allclose(axes.front, [0, 0, 1], atol=1e-6)
+    assert np.allclose(axes.left, [1, 0, 0], atol=1e-6)
+
+
+def test_facing_falls_back_to_the_feet_without_left_right_names():
+    mesh, markers, _ = sample_humanoid()
+    names = [n.replace("Left", "A_").replace("Right", "B_") for n in markers.names]
+    axes = body_axes(mesh.points, UP, names, markers.positions)
+    assert axes.facing_known and axes.front[2] > 0.99
+
+
+def test_the_same_joints_at_any_scale():
+    mesh, markers, truth = sample_humanoid()
+    triangles, _ = triangulate(mesh.face_counts, mesh.face_indices)
+    reference = None
+    for scale in (1e-3, 1.0, 1e3):
+        points = mesh.points * scale
+        contracted = contract(points, triangles).vertices
+        placed = place_joints(points, triangles, contracted, markers.positions * scale,
+                              markers.names, up=UP)
+        if reference is None:
+            reference = placed.positions / scale
+        else:
+            assert np.allclose(placed.positions / scale, reference, atol=1e-4 * 1.75)
+
+
+def test_markers_seen_from_the_front_lie_on_the_surface_in_front_of_the_joint():
+    mesh, markers, truth = sample_humanoid()
+    for name, marker in zip(markers.names, markers.positions):
+        offset = marker - truth[name]
+        assert offset[2] > 0 and np.allclose(offset[:2], 0, atol=1e-9)
+
+
+def test_place_joints_does_not_modify_inputs():
+    points, triangles = capped_cylinder()
+    contracted = contract(points, triangles).vertices
+    copies = points.copy(), contracted.copy()
+    marker = np.array([[0.0, 5.0, 1.0]])
+    place_joints(points, triangles, contracted, marker, ["LeftLeg"], up=UP)
+    assert np.array_equal(points, copies[0]) and np.array_equal(contracted, copies[1])
+
+
+def test_far_marker_warns():
+    points, triangles = capped_cylinder()
+    contracted = contract(points, triangles).vertices
+    with pytest.warns(UserWarning, match="away from the surface"):
+        place_joints(points, triangles, contracted, np.array([[0.0, 5.0, 4.0]]), ["LeftLeg"], up=UP)
