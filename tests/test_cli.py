@@ -99,7 +99,8 @@ def test_committed_sample_is_what_the_generator_writes(tmp_path):
     assert main(["--quiet", "sample", "-o", str(tmp_path)]) == 0
     meshes = []
     for path in (committed, tmp_path / "humanoid.usda"):
-        mesh = UsdGeom.Mesh(Usd.Stage.Open(str(path)).GetPrimAtPath("/Humanoid/Body"))
+        stage = Usd.Stage.Open(str(path))
+        mesh = UsdGeom.Mesh(stage.GetPrimAtPath("/Humanoid/Body"))
         meshes.append((np.array(mesh.GetPointsAttr().Get()),
                        np.array(mesh.GetFaceVertexIndicesAttr().Get())))
     assert np.array_equal(meshes[0][1], meshes[1][1])
