@@ -64,10 +64,9 @@ def test_trunk_joints_are_within_four_percent(rigged):
     assert max(errors[n] for n in TRUNK) <= 4.0, {n: round(errors[n], 2) for n in TRUNK}
 
 
+@pytest.mark.parametrize("rigged", TOE_CONVENTION_DIFFERS, indirect=True)
 def test_toe_lies_between_ankle_and_toe_tip_on_gltf_rigs(rigged):
     name, points, truth, result, markers = rigged
-    if name not in TOE_CONVENTION_DIFFERS:
-        pytest.skip("MakeHuman-style toe: held to the limb bars")
     placed = dict(zip(result.marker_names, result.skeleton.positions))
     forward = np.array([1.0, 0, 0]) if name == "cesium_man" else np.array([0, 0, 1.0])
     for side in ("Left", "Right"):
