@@ -54,3 +54,18 @@ def test_file_is_readable_without_the_plugin(tmp_path):
     assert done.returncode == 0, done.stderr
     lines = sorted(done.stdout.split("\n")[:-1])
     assert lines == ["LeftLeg (1.0, 2.0, 3.0) True", "mixamorig:Hips (0.0, 1.0, 0.0) True"]
+
+
+def test_installed_package_registers_its_schema(tmp_path):
+    """Run from outside the checkout, so that the installed package (if any) is imported."""
+    script = ("import kinskel_usd; from pxr import Usd; print(kinskel_usd.__file__); "
+              "print(Usd.SchemaRegistry().FindAppliedAPIPrimDefinition('KinskelJointMarkerAPI') "
+              "is not None)")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          cwd=tmp_path, timeout=120)
+    if "No module named 'kinskel_usd'" in done.stderr:
+        import pytest
+
+        pytest.skip("kinskel_usd is not installed in this environment")
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split()[-1] == "True", done.stdout

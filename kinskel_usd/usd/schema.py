@@ -16,16 +16,13 @@ JOINT_ATTR = "kinskel:joint"
 
 
 def schema_folder():
-    """The folder holding ``plugInfo.json`` and ``generatedSchema.usda``."""
-    try:
-        from importlib.resources import files
-
-        folder = Path(str(files("kinskel_usd.schemas")))
+    """The folder holding ``plugInfo.json`` and ``generatedSchema.usda``: the installed
+    package's ``kinskel_usd/schemas``, or the checkout's top-level ``schemas/``."""
+    package = Path(__file__).resolve().parents[1]
+    for folder in (package / "schemas", package.parent / "schemas"):
         if (folder / "plugInfo.json").is_file():
             return folder
-    except (ModuleNotFoundError, TypeError):
-        pass
-    return Path(__file__).resolve().parents[2] / "schemas"
+    raise FileNotFoundError(f"kinskel_usd's schema files are missing (looked in {package})")
 
 
 def register():
