@@ -104,7 +104,9 @@ def _read_obj(path):
                                       if len(corner) > 1 and corner[1] else -1)
                     normal_corners.append(_obj_index(corner[2], len(normals), path, number)
                                           if len(corner) > 2 and corner[2] else -1)
-        except ValueError:
+        except BadInputError:
+            raise
+        except (ValueError, IndexError):
             raise BadInputError(f"{path}:{number}: cannot read {raw.strip()[:60]!r}") from None
     if not counts:
         raise BadInputError(f"{path}: no faces")

@@ -194,3 +194,40 @@ def test_mesh_under_a_transformed_parent(tmp_path):
     skinning.ComputeSkinnedPoints(skel_query.ComputeSkinningTransforms(0), points, 0)
     skinned_world = to_world(np.array(points, dtype=np.float64))  # skeleton space = /Char's
     assert np.abs(skinned_world - to_world(mesh.points)).max() < 1e-5 * 3.5
+
+
+def _sample_stage(points, markers, up_axis):
+    from kinskel_usd.mesh_files import MeshPart
+    from kinskel_usd.model import Markers, PolygonMesh
+    from kinskel_usd.sample import sample_humanoid
+    from kinskel_usd.usd.asset import build_asset
+
+    mesh, _, _ = sample_humanoid()
+    stage = Usd.Stage.CreateInMemory()
+    part = MeshPart("Body", PolygonMesh(points, mesh.face_counts, mesh.face_indices))
+    build_asset(stage, "Char", [part], Markers(tuple(markers), np.array(list(markers.values()))),
+                up_axis=up_axis, meters_per_unit=1)
+    return stage
+
+
+def test_z_up_stage_gives_the_same_skeleton_turned():
+    from kinskel_usd.sample import sample_humanoid
+
+    mesh, markers, _ = sample_humanoid()
+    y_up = dict(zip(markers.names, markers.positions))
+    turn = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]], float)  # +Y -> +Z
+    z_up = {k: turn @ v for k, v in y_up.items()}
+    first = kinskel_usd.rig(_sample_stage(mesh.points, y_up, "Y"))
+    second = kinskel_usd.rig(_sample_stage(mesh.points @ turn.T, z_up, "Z"))
+    assert first.skeleton.names == second.skeleton.names
+    assert np.array_equal(first.skeleton.parents, second.skeleton.parents)
+    turned = np.einsum("ij,kjl->kil", turn, first.skeleton.bind_transforms[:, :3, :])
+    assert np.abs(second.skeleton.bind_transforms[:, :3, 3] - turned[:, :, 3]).max() < 1e-4 * 1.75
+    assert np.abs(second.skeleton.bind_transforms[:, :3, :3] - turned[:, :, :3]).max() < 1e-4
+
+
+def test_usdz_output_passes_the_checks(imported, tmp_path):
+    _, asset, _ = imported
+    output = tmp_path / "rigged.usdz"
+    kinskel_usd.rig_file(asset, output)
+    assert_valid_usdskel(output)
