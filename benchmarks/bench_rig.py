@@ -8,7 +8,6 @@ contraction iterations, and peak memory. Targets (issue #2): whole run <= 1.5 s,
 run <= 0.3 s on the project's 2-core machines.
 """
 import argparse
-import json
 import resource
 import statistics
 import subprocess
@@ -18,7 +17,6 @@ import time
 import tracemalloc
 from pathlib import Path
 
-import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
@@ -26,7 +24,7 @@ sys.path.insert(0, str(HERE.parent / "tests"))
 
 import kinskel_usd  # noqa: E402
 from kinskel_usd.options import RigOptions  # noqa: E402
-from realdata import MESHES, body, clicked_markers  # noqa: E402
+from realdata import body, import_makehuman_asset  # noqa: E402
 
 
 def main():
@@ -34,13 +32,8 @@ def main():
     parser.add_argument("--runs", type=int, default=5)
     args = parser.parse_args()
     folder = Path(tempfile.mkdtemp(prefix="kinskel-bench-"))
-    points, triangles, truth, front = body("mh_base_neutral")
-    markers = clicked_markers(points, triangles, truth, front)
-    markers_file = folder / "markers.json"
-    markers_file.write_text(json.dumps({k: v.tolist() for k, v in markers.items()}))
-    asset = folder / "body.usda"
-    kinskel_usd.import_mesh(MESHES / "makehuman/mh_base_neutral.obj", asset,
-                            markers=markers_file, meters_per_unit=0.1)
+    asset, markers = import_makehuman_asset(folder)
+    points, triangles, _, _ = body("mh_base_neutral")
 
     cold, stages = [], {}
     tracemalloc.start()

@@ -17,7 +17,6 @@ from .files import write_text
 from .marker_files import read_markers_json
 from .mesh_files import read_mesh_file
 from .model import Markers, Skeleton
-from .options import RigOptions
 from .rigging import MIN_MARKERS, rig_mesh
 
 
@@ -166,7 +165,7 @@ def import_mesh(mesh_path, output_path, *, markers=None, up_axis="Y", meters_per
     list of str
         The mesh prim paths written.
     """
-    from pxr import Sdf, Usd
+    from pxr import Usd
 
     from .usd.asset import build_asset
     from .usd.output import check_output_path, save_layer

@@ -80,3 +80,20 @@ def clicked_markers(points, triangles, truth, front, names=MARKED):
     from kinskel_usd.geometry.correspondence import markers_seen_from
 
     return markers_seen_from(front, points, triangles, {n: truth[n] for n in names})
+
+
+def import_makehuman_asset(folder, name="mh_base_neutral"):
+    """``kinskel import`` of a MakeHuman body with its clicked markers into ``folder``.
+
+    Returns ``(asset path, markers)``.
+    """
+    import kinskel_usd
+
+    points, triangles, truth, front = body(name)
+    markers = clicked_markers(points, triangles, truth, front)
+    markers_file = Path(folder) / "markers.json"
+    markers_file.write_text(json.dumps({k: v.tolist() for k, v in markers.items()}))
+    asset = Path(folder) / "body.usda"
+    kinskel_usd.import_mesh(MESHES / f"makehuman/{name}.obj", asset, markers=markers_file,
+                            up_axis="Y", meters_per_unit=0.1)
+    return asset, markers

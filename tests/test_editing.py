@@ -3,7 +3,6 @@ import time
 
 import numpy as np
 
-import kinskel_usd
 from kinskel_usd.model import Markers
 from kinskel_usd.options import RigOptions
 from kinskel_usd.rigging import rig_mesh

@@ -1,5 +1,4 @@
 """kinskel import for every format it promises, and asset-level inputs."""
-import json
 
 import numpy as np
 import pytest
@@ -56,7 +55,7 @@ def test_obj_keeps_quads_uvs_and_normals(tmp_path):
     normals = UsdGeom.PrimvarsAPI(mesh).GetPrimvar("normals")
     assert normals.GetInterpolation() == "faceVarying"
     assert np.allclose(normals.ComputeFlattened()[:4], [[0, 0, -1]] * 4)
-    marker = stage.GetPrimAtPath(f"/cube/Markers/Hips")
+    marker = stage.GetPrimAtPath("/cube/Markers/Hips")
     assert marker.GetAttribute("kinskel:joint").Get() == "Hips"
 
 

@@ -9,7 +9,7 @@ from pxr import Gf, Usd, UsdGeom, UsdSkel, Vt
 import kinskel_usd
 from kinskel_usd.geometry.skinning import linear_blend_skinning
 from kinskel_usd.usd.convert import matrix_from_usd
-from realdata import MARKED, MESHES, body, clicked_markers, need_data
+from realdata import MARKED, import_makehuman_asset, need_data
 from usdcheck import assert_valid_usdskel
 
 
@@ -17,13 +17,7 @@ from usdcheck import assert_valid_usdskel
 def imported(tmp_path_factory):
     need_data()
     folder = tmp_path_factory.mktemp("mh")
-    points, triangles, truth, front = body("mh_base_neutral")
-    markers = clicked_markers(points, triangles, truth, front)
-    markers_file = folder / "markers.json"
-    markers_file.write_text(json.dumps({k: v.tolist() for k, v in markers.items()}))
-    asset = folder / "body.usda"
-    kinskel_usd.import_mesh(MESHES / "makehuman/mh_base_neutral.obj", asset,
-                            markers=markers_file, up_axis="Y", meters_per_unit=0.1)
+    asset, markers = import_makehuman_asset(folder)
     return folder, asset, markers
 
 

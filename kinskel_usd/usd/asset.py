@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
-from pxr import Gf, Sdf, Usd, UsdGeom, Vt
+from pxr import Gf, Sdf, UsdGeom, Vt
 
 from ..naming import unique_identifiers, valid_identifier
 from .schema import JOINT_ATTR, MARKER_API
