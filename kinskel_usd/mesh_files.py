@@ -1,8 +1,9 @@
 """Reading mesh files (OBJ, PLY, OFF, STL, glTF/GLB) into plain polygon data.
 
-OBJ is read here, keeping its polygons, UVs and normals as authored. Every other format
-goes through trimesh, which triangulates; UVs and normals are kept where the file has them.
-Coordinates are never rescaled.
+OBJ and OFF are read here, keeping their polygons (and OBJ's UVs and normals) as
+authored. PLY, STL and glTF/GLB go through trimesh; PLY polygons are taken back from the
+file's own face list, UVs and normals are kept where the file has them. Coordinates are
+never rescaled.
 """
 from __future__ import annotations
 
@@ -14,8 +15,8 @@ import numpy as np
 from .errors import BadInputError
 from .model import PolygonMesh
 
-#: Suffixes trimesh reads (beside .obj, read here).
-TRIMESH_SUFFIXES = (".ply", ".off", ".stl", ".glb", ".gltf")
+#: Suffixes trimesh reads (beside .obj and .off, read here).
+TRIMESH_SUFFIXES = (".ply", ".stl", ".glb", ".gltf")
 
 
 @dataclass(frozen=True)
@@ -60,9 +61,11 @@ def read_mesh_file(path):
     suffix = path.suffix.lower()
     if suffix == ".obj":
         return [_read_obj(path)]
+    if suffix == ".off":
+        return [_read_off(path)]
     if suffix in TRIMESH_SUFFIXES:
         return _read_with_trimesh(path)
-    raise BadInputError(f"{path}: unknown mesh format {suffix!r} (expected .obj, "
+    raise BadInputError(f"{path}: unknown mesh format {suffix!r} (expected .obj, .off, "
                         + ", ".join(TRIMESH_SUFFIXES) + ")")
 
 
@@ -118,6 +121,53 @@ def _read_obj(path):
     return MeshPart(path.stem, mesh, uv, normal)
 
 
+def _read_off(path):
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace")
+    except OSError as error:
+        raise BadInputError(f"{path}: cannot read ({error.strerror})") from None
+    lines = [line.split("#")[0].split() for line in text.splitlines()]
+    lines = [line for line in lines if line]
+    if not lines or not lines[0][0].endswith("OFF"):
+        raise BadInputError(f"{path}: not an OFF file (no OFF header)")
+    if lines[0][0] != "OFF":
+        return _read_with_trimesh(path)[0]  # COFF, NOFF ...: trimesh knows the variants
+    header = lines[0][1:] if len(lines[0]) > 1 else lines[1]
+    body = lines[1:] if len(lines[0]) > 1 else lines[2:]
+    try:
+        n_points, n_faces = int(header[0]), int(header[1])
+        points = np.array([line[:3] for line in body[:n_points]], dtype=float).reshape(n_points, 3)
+        counts, corners = [], []
+        for line in body[n_points:n_points + n_faces]:  # "k i1 .. ik [colour]", one per line
+            k = int(line[0])
+            corners.extend(int(i) for i in line[1:1 + k])
+            counts.append(k)
+    except (ValueError, IndexError):
+        raise BadInputError(f"{path}: truncated or malformed OFF data") from None
+    if len(counts) < n_faces or not counts:
+        raise BadInputError(f"{path}: {len(counts)} of {n_faces} faces present")
+    return MeshPart(path.stem, PolygonMesh(points, np.array(counts), np.array(corners),
+                                           name=str(path)))
+
+
+def _ply_polygons(geometry, point_count):
+    """The PLY file's own faces (trimesh triangulates them), or None."""
+    raw = geometry.metadata.get("_ply_raw", {}).get("face", {}).get("data", {})
+    faces = raw.get("vertex_indices") if hasattr(raw, "get") else None
+    if faces is None:
+        return None
+    if isinstance(faces, np.ndarray) and faces.dtype != object and faces.ndim == 2:
+        counts, corners = np.full(len(faces), faces.shape[1]), faces.ravel()
+    else:
+        rows = [np.asarray(f).ravel() for f in faces]
+        counts = np.array([len(r) for r in rows])
+        corners = np.concatenate(rows) if rows else np.zeros(0)
+    corners = np.asarray(corners, dtype=np.int64)
+    if len(counts) == 0 or (counts < 3).any() or corners.min() < 0 or corners.max() >= point_count:
+        return None
+    return counts, corners
+
+
 def _read_with_trimesh(path):
     import trimesh
 
@@ -134,7 +184,9 @@ def _read_with_trimesh(path):
         matrix = np.asarray(matrix, float)
         points = np.asarray(geometry.vertices, float) @ matrix[:3, :3].T + matrix[:3, 3]
         faces = np.asarray(geometry.faces, np.int64)
-        mesh = PolygonMesh(points, np.full(len(faces), 3), faces.ravel(), name=f"{path}:{node}")
+        polygons = _ply_polygons(geometry, len(points)) if path.suffix.lower() == ".ply" else None
+        counts, corners = polygons if polygons else (np.full(len(faces), 3), faces.ravel())
+        mesh = PolygonMesh(points, counts, corners, name=f"{path}:{node}")
         uv = getattr(geometry.visual, "uv", None)
         uvs = FacePrimvar(np.asarray(uv, float)) if uv is not None and len(uv) == len(points) else None
         normals = None

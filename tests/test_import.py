@@ -125,3 +125,22 @@ def test_several_meshes_need_mesh_and_root_meshes_are_refused(tmp_path):
     mesh.CreateFaceVertexIndicesAttr(box.faces.ravel().tolist())
     with pytest.raises(BadInputError, match="is a root prim"):
         kinskel_usd.rig(lonely, markers=markers)
+
+
+CUBE_POINTS = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]]
+CUBE_QUADS = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]]
+
+
+def test_ply_and_off_keep_their_polygons(tmp_path):
+    header = ("ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\n"
+              "property float z\nelement face 6\nproperty list uchar int vertex_indices\nend_header\n")
+    body = "".join(" ".join(map(str, p)) + "\n" for p in CUBE_POINTS)
+    (tmp_path / "q.ply").write_text(header + body + "".join(
+        "4 " + " ".join(map(str, q)) + "\n" for q in CUBE_QUADS))
+    (tmp_path / "q.off").write_text("OFF\n# a cube\n8 6 0\n" + body + "".join(
+        "4 " + " ".join(map(str, q)) + " 255 0 0\n" for q in CUBE_QUADS))
+    for name in ("q.ply", "q.off"):
+        kinskel_usd.import_mesh(tmp_path / name, tmp_path / "q.usda")
+        stage, (mesh,) = _mesh(tmp_path / "q.usda")
+        assert list(mesh.GetFaceVertexCountsAttr().Get()) == [4] * 6, name
+        assert np.array(mesh.GetFaceVertexIndicesAttr().Get()).reshape(6, 4).tolist() == CUBE_QUADS
