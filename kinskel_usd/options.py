@@ -68,11 +68,23 @@ class RigOptions:
         Where contractions are kept; None = ``$KINSKEL_CACHE_DIR`` or
         ``~/.cache/kinskel_usd``.
     weights : str
-        ``"rigid"``: every point follows its nearest bone. Default ``"rigid"``.
+        ``"heat"``: bone-heat weights (Baran & Popovic 2007), smooth across joints;
+        ``"rigid"``: every point follows its nearest bone. Default ``"heat"``.
+    max_influences : int
+        Joints that may move one point (heat weights). Default 4.
     """
 
     contraction: ContractionOptions = field(default_factory=ContractionOptions)
     neighbours: int = 16
     use_cache: bool = True
     cache_dir: str | None = None
-    weights: str = "rigid"
+    weights: str = "heat"
+    max_influences: int = 4
+
+    def __post_init__(self):
+        from .errors import BadInputError
+
+        if self.weights not in ("heat", "rigid"):
+            raise BadInputError(f"weights must be 'heat' or 'rigid', got {self.weights!r}")
+        if not 1 <= int(self.max_influences) <= 16:
+            raise BadInputError(f"max_influences must be 1..16, got {self.max_influences!r}")

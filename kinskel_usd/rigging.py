@@ -14,9 +14,11 @@ import numpy as np
 from . import naming
 from .cache import ContractionCache, mesh_key
 from .errors import BadInputError
-from .geometry.contraction import contract
+from .geometry.bone_heat import bone_heat_weights, skeleton_bones
+from .geometry.contraction import contract, is_closed
 from .geometry.correspondence import place_joints
 from .geometry.frames import joint_frames
+from .geometry.inside import InsideGrid
 from .geometry.skeleton_graph import (cluster_links, connect_components, joint_clusters,
                                       joint_tree, root_joint, topological_order)
 from .geometry.skinning import rigid_weights
@@ -125,11 +127,10 @@ def rig_mesh(mesh, markers, *, up=(0.0, 1.0, 0.0), options=None, progress=None):
 
         frames = joint_frames(placement.positions, parents, order,
                               up=placement.axes.up, front=placement.axes.front)
-        bone_lengths = [np.linalg.norm(placement.positions[j] - placement.positions[p])
-                        for j, p in enumerate(parents) if p >= 0]
-        driver = rigid_weights(contraction.vertices, labels, frames, parents,
-                               leaf_length=float(np.median(bone_lengths)) if bone_lengths else 1.0)
-        clock("frames_and_weights")
+        clock("frames")
+        vertex_indices, vertex_weights = _skin(surface, contraction, labels, frames, parents,
+                                               options)
+        clock("weights")
 
     report.warnings = [str(w.message) for w in caught]
     for w in caught:
@@ -143,14 +144,47 @@ def rig_mesh(mesh, markers, *, up=(0.0, 1.0, 0.0), options=None, progress=None):
     world[:, :3, 3] = surface.to_input_units(world[:, :3, 3])
     names = tuple(naming.unique_identifiers([markers.names[j] for j in order]))
     skeleton = Skeleton(names, ordered_parents, world)
-    point_driver = new_index[driver[surface.point_vertex]]
-    weights = SkinWeights(point_driver[:, None].astype(np.int64), np.ones((len(point_driver), 1)))
+    weights = SkinWeights(new_index[vertex_indices[surface.point_vertex]],
+                          vertex_weights[surface.point_vertex])
     report.joints = [
         {"name": names[i], "marker": markers.names[j],
          "parent": names[ordered_parents[i]] if ordered_parents[i] >= 0 else None,
          "position": world[i, :3, 3].tolist(), "placement": placement.methods[j]}
         for i, j in enumerate(order)]
     return MeshRig(skeleton, tuple(markers.names[j] for j in order), weights, report)
+
+
+def leaf_lengths(vertices, labels, frames, parents):
+    """How far each leaf joint's cluster reaches along its +Y (the head to its crown, the
+    hand to its fingertips); the median bone length where the cluster says nothing."""
+    positions = frames[:, :3, 3]
+    bones = [np.linalg.norm(positions[j] - positions[p]) for j, p in enumerate(parents) if p >= 0]
+    fallback = float(np.median(bones)) if bones else 1.0
+    lengths = np.full(len(parents), fallback)
+    for j in range(len(parents)):
+        reach = (vertices[labels == j] - positions[j]) @ frames[j, :3, 1]
+        if len(reach) and reach.max() > 0:
+            lengths[j] = float(reach.max())
+    return lengths
+
+
+def _skin(surface, contraction, labels, frames, parents, options):
+    """Per-vertex ``(indices, weights)``, each ``(v, k)``."""
+    lengths = leaf_lengths(surface.vertices, labels, frames, parents)
+    if options.weights == "rigid":
+        driver = rigid_weights(contraction.vertices, labels, frames, parents,
+                               leaf_length=float(np.median(lengths)))
+        return driver[:, None], np.ones((len(driver), 1))
+    bones = skeleton_bones(frames, parents, lengths)
+    inside = InsideGrid(surface.vertices, surface.triangles) if is_closed(surface.triangles) else None
+    indices, weights, unseen = bone_heat_weights(surface.vertices, surface.triangles, bones,
+                                                 len(parents), inside=inside,
+                                                 max_influences=options.max_influences)
+    if inside is None:
+        warnings.warn("the mesh is not closed: bone heat treats every bone as visible")
+    elif unseen > 0.25 * len(surface.vertices):
+        warnings.warn(f"{unseen} vertices see no bone through the body; they follow the nearest")
+    return indices, weights
 
 
 def _contraction(surface, options, progress):

@@ -152,6 +152,12 @@ def _inside_spans(point, direction, rays, reach, outward):
     return spans
 
 
+def _surface_gap(point, direction, rays, reach):
+    """Distance from ``point`` to the nearest place its line crosses the surface."""
+    hits, _ = rays.crossings(point - direction * reach, direction)
+    return float(np.abs(hits - reach).min()) if len(hits) else np.inf
+
+
 def _cross_section(point, direction, rays, reach, outward, *, widest=False):
     """A stretch of the line through ``point`` inside the body.
 
@@ -205,9 +211,6 @@ def place_joints(vertices, triangles, contracted, markers, names, *, up, neighbo
     rays = RayCaster(vertices, triangles)
     positions, methods = [], []
     for j, (name, point) in enumerate(zip(names, markers)):
-        if distances[j, 0] > FAR_FROM_SURFACE * size:
-            warnings.warn(f"marker {name!r} is {distances[j, 0] / size:.3g} of the mesh's size "
-                          "away from the surface; its joint may be misplaced", stacklevel=2)
         role = naming.role(name)
         thick = role in naming.THICK_ROLES
         normal = normals[seeds[j][:NORMAL_NEIGHBOURS]].sum(axis=0)
@@ -215,6 +218,10 @@ def place_joints(vertices, triangles, contracted, markers, names, *, up, neighbo
         direction, entry, length = _viewing_line(point, normal, axes, rays, reach, outward,
                                                  widest=thick)
         knn_centre = contracted[seeds[j]].mean(axis=0)
+        off_surface = _surface_gap(point, direction, rays, reach) if length > 0 else distances[j, 0]
+        if off_surface > FAR_FROM_SURFACE * size:
+            warnings.warn(f"marker {name!r} is {off_surface / size:.3g} of the mesh's size away "
+                          "from the surface; its joint may be misplaced", stacklevel=2)
         if length == 0:  # the line misses the body (open mesh, marker off the surface)
             positions.append(knn_centre)
             methods.append("contracted")

@@ -1,0 +1,183 @@
+"""Bone-heat skin weights (Baran & Popovic 2007; Blender's "Automatic Weights").
+
+For every bone b, solve on the surface ``(-Delta + H) w_b = H p_b``, where Delta is the
+cotangent Laplacian, ``H_jj = c / d_j^2`` with d_j the distance from vertex j to its nearest
+*visible* bone, and ``p_bj = 1`` where b is that bone. In the weak form solved here,
+``(L + A H) w = A H p`` with L the cotangent stiffness matrix and A the vertex areas, every
+term is dimensionless, so the weights do not depend on the mesh's units. All bones share
+one factorisation. Every vertex has a nearest bone (visible or, failing that, nearest), so
+loose parts (an eyeball, a belt, a robot's plates) get weights too.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .laplacian import cotangent_laplacian, one_ring_areas
+
+#: c in H_jj = c / d_j^2 (Baran & Popovic use 1).
+HEAT = 1.0
+#: Points sampled along the path from a vertex to a bone to test that it stays inside.
+VISIBILITY_SAMPLES = 8
+#: Bones, nearest first, tried for visibility before falling back to the nearest.
+VISIBILITY_CANDIDATES = 4
+#: Influences below this are dropped before normalising.
+MIN_WEIGHT = 1e-4
+
+
+@dataclass(frozen=True)
+class Bones:
+    """Bone segments, each driven by a joint.
+
+    Attributes
+    ----------
+    starts, ends : (b, 3) float64 ndarrays
+    drivers : (b,) int64 ndarray
+        The joint each segment moves with.
+    """
+
+    starts: np.ndarray
+    ends: np.ndarray
+    drivers: np.ndarray
+
+
+def skeleton_bones(frames, parents, leaf_lengths):
+    """One segment from every joint to each of its children; a leaf joint drives a segment
+    of its ``leaf_lengths`` entry along its +Y.
+
+    Parameters
+    ----------
+    frames : (k, 4, 4) float64 ndarray
+    parents : (k,) int64 ndarray
+    leaf_lengths : (k,) float64 ndarray
+    """
+    positions = frames[:, :3, 3]
+    starts, ends, drivers = [], [], []
+    for j in range(len(parents)):
+        children = np.flatnonzero(parents == j)
+        for c in children:
+            if np.linalg.norm(positions[c] - positions[j]) > 0:
+                starts.append(positions[j])
+                ends.append(positions[c])
+                drivers.append(j)
+        if len(children) == 0:
+            starts.append(positions[j])
+            ends.append(positions[j] + frames[j, :3, 1] * leaf_lengths[j])
+            drivers.append(j)
+    return Bones(np.array(starts), np.array(ends), np.array(drivers, dtype=np.int64))
+
+
+def segment_distances(points, bones):
+    """Distances ``(n, b)`` from every point to every bone, and the closest points ``(n, b, 3)``."""
+    axis = bones.ends - bones.starts
+    length2 = np.maximum(np.einsum("ij,ij->i", axis, axis), 1e-300)
+    t = np.clip(np.einsum("nbk,bk->nb", points[:, None] - bones.starts[None], axis) / length2, 0, 1)
+    closest = bones.starts[None] + t[..., None] * axis[None]
+    return np.linalg.norm(points[:, None] - closest, axis=2), closest
+
+
+def nearest_visible_bone(points, bones, inside=None):
+    """For every point, its nearest bone whose closest point it sees through the body.
+
+    Parameters
+    ----------
+    points : (n, 3) float64 ndarray
+    bones : Bones
+    inside : InsideGrid, optional
+        Without it (open surfaces), every bone counts as visible.
+
+    Returns
+    -------
+    bone : (n,) int64 ndarray
+    distance : (n,) float64 ndarray
+    visible : (n,) bool ndarray
+        False where no candidate was visible and the nearest was taken.
+    """
+    distance, closest = segment_distances(points, bones)
+    order = np.argsort(distance, axis=1)[:, :VISIBILITY_CANDIDATES]
+    rows = np.arange(len(points))
+    if inside is None:
+        best = order[:, 0]
+        return best, distance[rows, best], np.ones(len(points), dtype=bool)
+    fractions = np.linspace(0.0, 1.0, VISIBILITY_SAMPLES + 1)[1:]
+    chosen = np.full(len(points), -1, dtype=np.int64)
+    for rank in range(order.shape[1]):
+        todo = np.flatnonzero(chosen < 0)
+        if len(todo) == 0:
+            break
+        bone = order[todo, rank]
+        step = closest[todo, bone] - points[todo]
+        path = points[todo, None] + fractions[None, :, None] * step[:, None]
+        # the first cells next to the surface may be counted outside: skip them
+        near_surface = fractions[None, :] * np.linalg.norm(step, axis=1)[:, None] < 2 * inside.cell
+        seen = (inside.contains(path) | near_surface).all(axis=1)
+        chosen[todo[seen]] = bone[seen]
+    visible = chosen >= 0
+    chosen[~visible] = order[~visible, 0]
+    return chosen, distance[rows, chosen], visible
+
+
+def bone_heat_weights(vertices, triangles, bones, joint_count, *, inside=None, max_influences=4):
+    """Smooth skin weights by heat diffusion from the bones.
+
+    Parameters
+    ----------
+    vertices : (v, 3) float64 ndarray
+    triangles : (t, 3) int64 ndarray
+    bones : Bones
+    joint_count : int
+    inside : InsideGrid, optional
+        For the visibility test; None treats every bone as visible (open surfaces).
+    max_influences : int
+        Influences kept per vertex (the largest), then renormalised.
+
+    Returns
+    -------
+    indices, weights : (v, max_influences) ndarrays
+        Joint indices and weights, sorted by decreasing weight, rows summing to 1; unused
+        slots have index 0 and weight 0.
+    invisible : int
+        Vertices that saw no bone through the body and took the nearest one.
+
+    References
+    ----------
+    I. Baran, J. Popovic. Automatic Rigging and Animation of 3D Characters. SIGGRAPH 2007.
+    """
+    vertices = np.asarray(vertices, dtype=np.float64)
+    n = len(vertices)
+    bone, distance, visible = nearest_visible_bone(vertices, bones, inside)
+    size = float(np.linalg.norm(np.ptp(vertices, axis=0)))
+    distance = np.maximum(distance, 1e-6 * size)
+    heat = HEAT / distance ** 2
+    area = one_ring_areas(vertices, triangles) / 3
+    area = np.maximum(area, 1e-12 * max(area.mean(), 1e-300))
+    stiffness = -cotangent_laplacian(vertices, triangles)
+    system = (stiffness + sp.diags(area * heat)).tocsc()
+    factor = spla.splu(system, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                       options={"SymmetricMode": True})
+    sources = np.zeros((n, len(bones.drivers)))
+    sources[np.arange(n), bone] = area * heat
+    per_bone = factor.solve(sources)
+    per_joint = np.zeros((n, joint_count))
+    np.add.at(per_joint.T, bones.drivers, per_bone.T)
+    cold = np.clip(per_joint, 0, None).sum(axis=1) <= 0  # nothing reached: follow the nearest
+    per_joint[cold, bones.drivers[bone[cold]]] = 1.0
+    return (*top_influences(per_joint, max_influences), int((~visible).sum()))
+
+
+def top_influences(per_joint, count):
+    """The ``count`` largest weights of each row, clipped at 0, normalised, sorted."""
+    per_joint = np.clip(per_joint, 0.0, None)
+    count = min(count, per_joint.shape[1])
+    order = np.argsort(-per_joint, axis=1, kind="stable")[:, :count]
+    weights = np.take_along_axis(per_joint, order, axis=1)
+    weights[weights < MIN_WEIGHT * weights[:, :1]] = 0.0
+    total = weights.sum(axis=1, keepdims=True)
+    weights = weights / np.where(total > 0, total, 1.0)
+    empty = total[:, 0] <= 0
+    weights[empty, 0] = 1.0
+    order = np.where(weights > 0, order, 0)
+    return order.astype(np.int64), weights
