@@ -24,6 +24,8 @@ HEAT = 1.0
 VISIBILITY_SAMPLES = 8
 #: Bones, nearest first, tried for visibility before falling back to the nearest.
 VISIBILITY_CANDIDATES = 4
+#: Distances to two bones closer than this (fraction of the mesh's size) are a tie.
+TIE = 1e-9
 #: Influences below this are dropped before normalising.
 MIN_WEIGHT = 1e-4
 
@@ -97,7 +99,11 @@ def nearest_visible_bone(points, bones, inside=None):
         False where no candidate was visible and the nearest was taken.
     """
     distance, closest = segment_distances(points, bones)
-    order = np.argsort(distance, axis=1)[:, :VISIBILITY_CANDIDATES]
+    # a point behind a joint is equally near both bones that meet there: settle such ties
+    # the same way at any scale (by bone order), not by rounding noise
+    size = float(np.linalg.norm(np.ptp(points, axis=0))) or 1.0
+    ranked = np.round(distance / (TIE * size))
+    order = np.argsort(ranked, axis=1, kind="stable")[:, :VISIBILITY_CANDIDATES]
     rows = np.arange(len(points))
     if inside is None:
         best = order[:, 0]

@@ -1,0 +1,51 @@
+"""Poses of a skeleton: joint-local turns, forward kinematics."""
+from __future__ import annotations
+
+import numpy as np
+
+AXES = {"X": 0, "Y": 1, "Z": 2}
+
+
+def axis_rotation(axis, degrees):
+    """A ``(3, 3)`` rotation about the joint-local ``axis`` ("X", "Y" or "Z")."""
+    if str(axis).upper() not in AXES:
+        raise ValueError(f"axis must be X, Y or Z, got {axis!r}")
+    k = AXES[str(axis).upper()]
+    c, s = np.cos(np.radians(degrees)), np.sin(np.radians(degrees))
+    i, j = [(1, 2), (2, 0), (0, 1)][k]
+    rotation = np.eye(3)
+    rotation[i, i] = rotation[j, j] = c
+    rotation[i, j], rotation[j, i] = -s, s
+    return rotation
+
+
+def forward_kinematics(local, parents):
+    """Joint-to-world matrices ``(..., k, 4, 4)`` from joint-local ones (parents first)."""
+    world = np.array(local, dtype=np.float64, copy=True)
+    for j, p in enumerate(parents):
+        if p >= 0:
+            world[..., j, :, :] = world[..., p, :, :] @ local[..., j, :, :]
+    return world
+
+
+def turned_pose(skeleton, turns):
+    """Joint-local and world matrices of the bind pose with some joints turned.
+
+    Parameters
+    ----------
+    skeleton : kinskel_usd.model.Skeleton
+    turns : dict of str to (axis, degrees)
+        Joint name -> rotation about its own axis, e.g. ``{"LeftForeArm": ("X", 90)}``.
+
+    Returns
+    -------
+    local, world : (k, 4, 4) float64 ndarrays
+    """
+    local = skeleton.local_transforms()
+    index = {name: j for j, name in enumerate(skeleton.names)}
+    for name, (axis, degrees) in turns.items():
+        if name not in index:
+            raise KeyError(name)
+        j = index[name]
+        local[j, :3, :3] = local[j, :3, :3] @ axis_rotation(axis, degrees)
+    return local, forward_kinematics(local, skeleton.parents)
