@@ -182,3 +182,53 @@ def import_mesh(mesh_path, output_path, *, markers=None, up_axis="Y", meters_per
                         meters_per_unit=meters_per_unit)
     save_layer(stage.GetRootLayer(), output_path)
     return [str(p) for p in paths]
+
+
+def pose_file(input_path, output_path, turns, *, skeleton=None, time=1.0, overwrite=False):
+    """Write a one-frame pose of a rigged file, so a bend can be seen before any motion.
+
+    Parameters
+    ----------
+    input_path, output_path : str or Path
+    turns : dict of str to (axis, degrees), or list of (joint, axis, degrees)
+        Rotations about the joints' own axes, e.g. ``{"LeftForeArm": ("X", 90)}``.
+    skeleton : str, optional
+        Prim path of the Skeleton; default the only one.
+    time : float
+        The frame's time code.
+
+    Returns
+    -------
+    str
+        The SkelAnimation's prim path.
+    """
+    from pxr import Usd
+
+    from .motion.pose import turned_pose
+    from .usd.output import check_output_path, save_layer
+    from .usd.read import find_skeleton, open_stage, read_skeleton
+    from .usd.write import write_animation
+
+    check_output_path(output_path, inputs=[input_path], overwrite=overwrite)
+    if not isinstance(turns, dict):
+        turns = {joint: (axis, degrees) for joint, axis, degrees in turns}
+    stage = Usd.Stage.Open(open_stage(input_path).Flatten())
+    prim = find_skeleton(stage, skeleton)
+    rig = read_skeleton(prim)
+    for joint, (axis, degrees) in turns.items():
+        if joint not in rig.names:
+            raise BadInputError(f"skeleton <{prim.GetPath()}> has no joint {joint!r} "
+                                f"(joints: {', '.join(rig.names[:8])}{', ...' if len(rig.names) > 8 else ''})")
+        if str(axis).upper() not in ("X", "Y", "Z"):
+            raise BadInputError(f"joint {joint!r}: axis must be X, Y or Z, got {axis!r}")
+    local, _ = turned_pose(rig, turns)
+    path = write_animation(stage, prim, local[None], [float(time)], name="Pose")
+    stage.SetStartTimeCode(float(time))
+    stage.SetEndTimeCode(float(time))
+    layer = stage.GetRootLayer()
+    if not layer.HasTimeCodesPerSecond():
+        stage.SetTimeCodesPerSecond(24.0)
+    if not layer.HasFramesPerSecond():
+        stage.SetFramesPerSecond(24.0)
+    save_layer(stage.GetRootLayer(), output_path)
+    return str(path)

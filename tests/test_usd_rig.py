@@ -225,3 +225,47 @@ def test_usdz_output_passes_the_checks(imported, tmp_path):
     output = tmp_path / "rigged.usdz"
     kinskel_usd.rig_file(asset, output)
     assert_valid_usdskel(output)
+
+
+def test_pose_command_bends_the_elbow_and_passes_the_checks(rigged, tmp_path):
+    from kinskel_usd.cli.main import main
+    from kinskel_usd.motion.pose import turned_pose
+
+    output, result, _ = rigged
+    posed = tmp_path / "posed.usda"
+    assert main(["--quiet", "pose", str(output), "--joint", "LeftForeArm", "--rotate", "X", "90",
+                 "-o", str(posed)]) == 0
+    assert_valid_usdskel(posed)
+    stage = Usd.Stage.Open(str(posed))
+    assert stage.GetStartTimeCode() == stage.GetEndTimeCode() == 1
+    root = UsdSkel.Root(stage.GetDefaultPrim())
+    cache = UsdSkel.Cache()
+    cache.Populate(root, Usd.TraverseInstanceProxies())
+    skel_query = cache.GetSkelQuery(UsdSkel.Skeleton(stage.GetPrimAtPath(result.skeleton_path)))
+    mesh = stage.GetPrimAtPath(result.mesh_path)
+    skinning = cache.GetSkinningQuery(mesh)
+    points = Vt.Vec3fArray(UsdGeom.Mesh(mesh).GetPointsAttr().Get())
+    assert skinning.ComputeSkinnedPoints(skel_query.ComputeSkinningTransforms(1), points, 1)
+    theirs = np.array(points, dtype=np.float64)
+    _, world = turned_pose(result.skeleton, {"LeftForeArm": ("X", 90)})
+    rest = np.array(UsdGeom.Mesh(mesh).GetPointsAttr().Get(), dtype=np.float64)
+    n = len(rest)
+    indices = np.array(skinning.GetJointIndicesPrimvar().Get()).reshape(n, -1)
+    weights = np.array(skinning.GetJointWeightsPrimvar().Get()).reshape(n, -1)
+    ours = linear_blend_skinning(rest, result.skeleton.bind_transforms, world, indices, weights)
+    height = np.ptp(rest[:, 1])
+    assert np.abs(theirs - ours).max() <= 1e-5 * height
+    hand = result.skeleton.positions[result.skeleton.names.index("LeftHand")]
+    moved = np.linalg.norm(theirs - rest, axis=1)
+    assert moved[np.linalg.norm(rest - hand, axis=1) < 0.03 * height].min() > 0.05 * height
+    extent = np.array(UsdGeom.Boundable(root.GetPrim()).GetExtentAttr().Get(1))
+    assert np.allclose(extent, [theirs.min(axis=0), theirs.max(axis=0)], atol=1e-4 * height)
+
+
+def test_pose_of_an_unknown_joint_is_bad_input(rigged, tmp_path, capsys):
+    from kinskel_usd.cli.main import main
+
+    output, _, _ = rigged
+    code = main(["pose", str(output), "--joint", "Elbow", "--rotate", "X", "90", "-o",
+                 str(tmp_path / "p.usda")])
+    assert code == 2 and "no joint 'Elbow'" in capsys.readouterr().err

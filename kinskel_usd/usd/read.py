@@ -126,3 +126,42 @@ def read_markers(stage):
         else:
             raise BadInputError(f"marker <{prim.GetPath()}> is not an Xformable prim")
     return Markers(tuple(names), np.array(positions).reshape(-1, 3))
+
+
+def find_skeleton(stage, path=None):
+    """The Skeleton at ``path``, or the stage's only Skeleton."""
+    from pxr import UsdSkel
+
+    where = stage.GetRootLayer().identifier
+    if path:
+        prim = stage.GetPrimAtPath(Sdf.Path(str(path)))
+        if not prim or not prim.IsA(UsdSkel.Skeleton):
+            raise BadInputError(f"{where}: <{path}> is not a Skeleton prim")
+        return prim
+    found = [p for p in stage.Traverse() if p.IsA(UsdSkel.Skeleton)]
+    if not found:
+        raise BadInputError(f"{where}: the stage has no Skeleton (rig it first: kinskel rig)")
+    if len(found) > 1:
+        raise BadInputError(f"{where}: {len(found)} skeletons; name one with --skeleton")
+    return found[0]
+
+
+def read_skeleton(prim):
+    """A Skeleton prim as :class:`~kinskel_usd.model.Skeleton` (bind transforms in the
+    skeleton's space, leaf names)."""
+    from pxr import UsdSkel
+
+    from ..model import Skeleton
+
+    skel = UsdSkel.Skeleton(prim)
+    joints = list(skel.GetJointsAttr().Get() or [])
+    binds = skel.GetBindTransformsAttr().Get()
+    if not joints or binds is None or len(binds) != len(joints):
+        raise BadInputError(f"skeleton <{prim.GetPath()}> has no joints or no bindTransforms for each")
+    topology = UsdSkel.Topology(joints)
+    ok, why = topology.Validate()
+    if not ok:
+        raise BadInputError(f"skeleton <{prim.GetPath()}>: {why}")
+    parents = np.array([topology.GetParent(j) for j in range(len(joints))], dtype=np.int64)
+    names = tuple(j.split("/")[-1] for j in joints)
+    return Skeleton(names, parents, np.array([matrix_from_usd(m) for m in binds]))

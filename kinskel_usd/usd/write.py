@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pxr import Gf, Sdf, UsdGeom, UsdSkel, Vt
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel, Vt
 
 from ..errors import BadInputError
 from .convert import matrices_to_usd, matrix_to_usd, transform_points
@@ -120,3 +120,76 @@ def write_rig(stage, mesh_prim, skeleton, weights):
     UsdGeom.Boundable(root).CreateExtentAttr(
         Vt.Vec3fArray([Gf.Vec3f(*lo.tolist()), Gf.Vec3f(*hi.tolist())]))
     return RigPaths(root.GetPath(), skel.GetPath(), mesh_prim.GetPath())
+
+
+def skinned_points(stage, skel_root, time):
+    """Skinned points of every mesh bound under ``skel_root`` at ``time``, in the SkelRoot's
+    space, through UsdSkel itself (``SkinningQuery.ComputeSkinnedPoints``)."""
+    cache = UsdSkel.Cache()
+    root = UsdSkel.Root(skel_root)
+    cache.Populate(root, Usd.TraverseInstanceProxies())
+    out = []
+    for binding in cache.ComputeSkelBindings(root, Usd.TraverseInstanceProxies()):
+        query = cache.GetSkelQuery(binding.GetSkeleton())
+        transforms = query.ComputeSkinningTransforms(time)
+        for target in binding.GetSkinningTargets():
+            points = UsdGeom.Mesh(target.GetPrim()).GetPointsAttr().Get(time)
+            if points is None:
+                continue
+            points = Vt.Vec3fArray(points)
+            if target.ComputeSkinnedPoints(transforms, points, time):
+                skeleton_to_root = (np.linalg.inv(world_matrix(skel_root, time))
+                                    @ world_matrix(binding.GetSkeleton().GetPrim(), time))
+                out.append(transform_points(skeleton_to_root, np.array(points, dtype=np.float64)))
+    return np.concatenate(out) if out else np.zeros((0, 3))
+
+
+def write_animation(stage, skeleton_prim, local, times, *, name="Anim", extent=True):
+    """Author a SkelAnimation of joint-local matrices and bind it to the skeleton.
+
+    Parameters
+    ----------
+    stage : Usd.Stage
+    skeleton_prim : Usd.Prim
+    local : (f, k, 4, 4) float64 ndarray
+        Joint-local matrices per frame, in the Skeleton's joint order (rotation and
+        translation only).
+    times : (f,) sequence of float
+        Time codes of the frames.
+    name : str
+        Name of the SkelAnimation prim, under the Skeleton.
+    extent : bool
+        Author a time-sampled extent on the SkelRoot from the skinned points.
+
+    Returns
+    -------
+    Sdf.Path
+    """
+    from scipy.spatial.transform import Rotation
+
+    skel = UsdSkel.Skeleton(skeleton_prim)
+    anim = UsdSkel.Animation.Define(stage, skeleton_prim.GetPath().AppendChild(name))
+    anim.CreateJointsAttr(skel.GetJointsAttr().Get())
+    translations = anim.CreateTranslationsAttr()
+    rotations = anim.CreateRotationsAttr()
+    scales = anim.CreateScalesAttr()
+    count = local.shape[1]
+    previous = None
+    for frame, time in enumerate(times):
+        quats = Rotation.from_matrix(local[frame, :, :3, :3]).as_quat()  # x, y, z, w
+        if previous is not None:  # keep signs continuous over time
+            quats[np.einsum("ij,ij->i", quats, previous) < 0] *= -1
+        previous = quats
+        translations.Set(Vt.Vec3fArray.FromNumpy(local[frame, :, :3, 3].astype(np.float32)), time)
+        rotations.Set(Vt.QuatfArray.FromNumpy(quats.astype(np.float32)), time)
+        scales.Set(Vt.Vec3hArray([Gf.Vec3h(1, 1, 1)] * count), time)
+    UsdSkel.BindingAPI.Apply(skeleton_prim).CreateAnimationSourceRel().SetTargets([anim.GetPath()])
+    root = UsdSkel.Root.Find(skeleton_prim)
+    if extent and root:
+        attr = UsdGeom.Boundable(root.GetPrim()).CreateExtentAttr()
+        for time in times:
+            points = skinned_points(stage, root.GetPrim(), time)
+            if len(points):
+                lo, hi = points.min(axis=0), points.max(axis=0)
+                attr.Set(Vt.Vec3fArray([Gf.Vec3f(*lo.tolist()), Gf.Vec3f(*hi.tolist())]), time)
+    return anim.GetPath()
