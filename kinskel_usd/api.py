@@ -71,28 +71,44 @@ def rig(stage, *, markers=None, mesh=None, options=None, progress=None):
     BadInputError
         No usable mesh, too few markers, a bad markers file.
     """
-    from .usd.read import choose_mesh, read_markers, read_mesh, up_vector
-    from .usd.write import write_rig
+    from .usd.read import choose_mesh, meshes, read_markers, read_mesh, up_vector
+    from .usd.write import skel_root_path, write_rig
 
     started = time.perf_counter()
-    prim = choose_mesh(stage, mesh)
-    polygons, _ = read_mesh(prim)
-    found = _markers(markers) if markers is not None else read_markers(stage)
-    if len(found) < MIN_MARKERS:
-        raise BadInputError(f"{stage.GetRootLayer().identifier}: {len(found)} joint marker(s) "
-                            f"found; a skeleton needs at least {MIN_MARKERS} (add marker prims "
-                            "or pass --markers FILE.json)")
-    read_time = time.perf_counter() - started
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
+        prim, choice = choose_mesh(stage, mesh)
+        polygons, _ = read_mesh(prim)
+        found = _markers(markers) if markers is not None else read_markers(stage)
+        if len(found) < MIN_MARKERS:
+            raise BadInputError(f"{stage.GetRootLayer().identifier}: {len(found)} joint marker(s) "
+                                f"found; a skeleton needs at least {MIN_MARKERS} (add marker prims "
+                                "or pass --markers FILE.json)")
+        read_time = time.perf_counter() - started
         result = rig_mesh(polygons, found, up=up_vector(stage), options=options, progress=progress)
-    started = time.perf_counter()
-    paths = write_rig(stage, prim, result.skeleton, result.weights)
+        started = time.perf_counter()
+        all_meshes = meshes(stage)
+        if len(all_meshes) > 1 and mesh is None:
+            warnings.warn(f"body mesh: <{prim.GetPath()}>, {choice}")
+        root = skel_root_path(prim)
+        others = [m for m in all_meshes if m.GetPath() != prim.GetPath()
+                  and m.GetPath().HasPrefix(root) and not m.IsInstanceProxy()]
+        skipped = [m for m in all_meshes if m.GetPath() != prim.GetPath() and m not in others]
+        for other in skipped:
+            warnings.warn(f"mesh <{other.GetPath()}> is not under the SkelRoot <{root}> of the "
+                          "body; left unbound")
+        slots = result.weights.indices.shape[1]
+        bound = [(m, result.carried_weights(read_mesh(m)[0].points, slots)) for m in others]
+        paths = write_rig(stage, prim, result.skeleton, result.weights, others=bound)
     report = result.report
     report.timings = {"read": read_time, **report.timings, "author": time.perf_counter() - started}
-    report_dict = report.as_dict()
-    report_dict.update({"skel_root": str(paths.skel_root), "skeleton": str(paths.skeleton)})
     messages = [str(w.message) for w in caught]
+    report.warnings = messages
+    report_dict = report.as_dict()
+    report_dict.update({"skel_root": str(paths.skel_root), "skeleton": str(paths.skeleton),
+                        "body_mesh": str(prim.GetPath()), "body_choice": choice,
+                        "bound_meshes": [str(prim.GetPath())] + [str(m.GetPath()) for m, _ in bound],
+                        "unbound_meshes": [str(m.GetPath()) for m in skipped]})
     for w in caught:
         warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     return RigResult(result.skeleton, str(paths.skel_root), str(paths.skeleton),

@@ -14,7 +14,8 @@ import numpy as np
 from . import naming
 from .cache import ContractionCache, mesh_key
 from .errors import BadInputError
-from .geometry.bone_heat import bone_heat_weights, skeleton_bones
+from .geometry.bone_heat import bone_heat_weights, skeleton_bones, top_influences
+from .geometry.closest import closest_points
 from .geometry.contraction import contract, is_closed
 from .geometry.correspondence import place_joints
 from .geometry.frames import joint_frames
@@ -43,12 +44,38 @@ class MeshRig:
     weights : SkinWeights
         Per input point.
     report : RigReport
+    surface : Surface
+        The cleaned body surface the weights were computed on (normalised units).
+    surface_weights : SkinWeights
+        Per surface vertex, joints in skeleton order.
     """
 
     skeleton: Skeleton
     marker_names: tuple
     weights: SkinWeights
     report: RigReport
+    surface: object = None
+    surface_weights: SkinWeights = None
+
+    def carried_weights(self, points, max_influences=4):
+        """Weights for other points (clothes, eyes, hair cards), from the closest point of
+        the body's surface: the body's weights there, interpolated across its triangle.
+
+        Parameters
+        ----------
+        points : (n, 3) float64 ndarray
+            In the same space and units as the body mesh.
+        """
+        triangle, barycentric, _ = closest_points(self.surface.vertices, self.surface.triangles,
+                                                  self.surface.to_normalised(points))
+        dense = np.zeros((len(points), len(self.skeleton.names)))
+        corners = self.surface.triangles[triangle]
+        slots = self.surface_weights.indices.shape[1]
+        for corner in range(3):
+            rows = np.repeat(np.arange(len(points))[:, None], slots, axis=1)
+            np.add.at(dense, (rows, self.surface_weights.indices[corners[:, corner]]),
+                      barycentric[:, corner:corner + 1] * self.surface_weights.weights[corners[:, corner]])
+        return SkinWeights(*top_influences(dense, max_influences))
 
 
 class _Clock:
@@ -146,12 +173,14 @@ def rig_mesh(mesh, markers, *, up=(0.0, 1.0, 0.0), options=None, progress=None):
     skeleton = Skeleton(names, ordered_parents, world)
     weights = SkinWeights(new_index[vertex_indices[surface.point_vertex]],
                           vertex_weights[surface.point_vertex])
+    surface_weights = SkinWeights(new_index[vertex_indices], vertex_weights)
     report.joints = [
         {"name": names[i], "marker": markers.names[j],
          "parent": names[ordered_parents[i]] if ordered_parents[i] >= 0 else None,
          "position": world[i, :3, 3].tolist(), "placement": placement.methods[j]}
         for i, j in enumerate(order)]
-    return MeshRig(skeleton, tuple(markers.names[j] for j in order), weights, report)
+    return MeshRig(skeleton, tuple(markers.names[j] for j in order), weights, report, surface,
+                   surface_weights)
 
 
 def leaf_lengths(vertices, labels, frames, parents):

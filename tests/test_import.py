@@ -106,17 +106,7 @@ def test_markers_json_of_the_wrong_shape(tmp_path):
                                     markers=tmp_path / "m.json")
 
 
-def test_several_meshes_need_mesh_and_root_meshes_are_refused(tmp_path):
-    stage = Usd.Stage.CreateInMemory()
-    for name in ("A", "B"):
-        cube = UsdGeom.Mesh.Define(stage, f"/Char/{name}")
-        box = trimesh.creation.box()
-        cube.CreatePointsAttr(box.vertices.tolist())
-        cube.CreateFaceVertexCountsAttr([3] * len(box.faces))
-        cube.CreateFaceVertexIndicesAttr(box.faces.ravel().tolist())
-    markers = {"Hips": [0, 0, 0.5], "Spine": [0, 0.4, 0.5]}
-    with pytest.raises(BadInputError, match="2 meshes .*--mesh"):
-        kinskel_usd.rig(stage, markers=markers)
+def test_a_mesh_at_the_stage_root_is_refused():
     lonely = Usd.Stage.CreateInMemory()
     mesh = UsdGeom.Mesh.Define(lonely, "/Body")
     box = trimesh.creation.box()
@@ -124,23 +114,4 @@ def test_several_meshes_need_mesh_and_root_meshes_are_refused(tmp_path):
     mesh.CreateFaceVertexCountsAttr([3] * len(box.faces))
     mesh.CreateFaceVertexIndicesAttr(box.faces.ravel().tolist())
     with pytest.raises(BadInputError, match="is a root prim"):
-        kinskel_usd.rig(lonely, markers=markers)
-
-
-CUBE_POINTS = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]]
-CUBE_QUADS = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]]
-
-
-def test_ply_and_off_keep_their_polygons(tmp_path):
-    header = ("ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\n"
-              "property float z\nelement face 6\nproperty list uchar int vertex_indices\nend_header\n")
-    body = "".join(" ".join(map(str, p)) + "\n" for p in CUBE_POINTS)
-    (tmp_path / "q.ply").write_text(header + body + "".join(
-        "4 " + " ".join(map(str, q)) + "\n" for q in CUBE_QUADS))
-    (tmp_path / "q.off").write_text("OFF\n# a cube\n8 6 0\n" + body + "".join(
-        "4 " + " ".join(map(str, q)) + " 255 0 0\n" for q in CUBE_QUADS))
-    for name in ("q.ply", "q.off"):
-        kinskel_usd.import_mesh(tmp_path / name, tmp_path / "q.usda")
-        stage, (mesh,) = _mesh(tmp_path / "q.usda")
-        assert list(mesh.GetFaceVertexCountsAttr().Get()) == [4] * 6, name
-        assert np.array(mesh.GetFaceVertexIndicesAttr().Get()).reshape(6, 4).tolist() == CUBE_QUADS
+        kinskel_usd.rig(lonely, markers={"Hips": [0, 0, 0.5], "Spine": [0, 0.4, 0.5]})

@@ -44,32 +44,60 @@ def meshes(stage):
 
 
 def choose_mesh(stage, mesh_path=None):
-    """The body mesh: the prim at ``mesh_path``, or the stage's only mesh.
+    """The body mesh: the prim at ``mesh_path``, else the stage's only mesh, else its
+    largest closed mesh (by enclosed volume; by area when none is closed).
+
+    Returns
+    -------
+    (Usd.Prim, str)
+        The mesh and why it was chosen (for the report).
 
     Raises
     ------
     BadInputError
-        No mesh, several without ``mesh_path``, a path that is not a mesh, or a mesh inside
-        an instance (a rigged character must not be instanced).
+        No mesh, a path that is not a mesh, or a mesh inside an instance (a rigged character
+        must not be instanced).
     """
     where = stage.GetRootLayer().identifier
     if mesh_path:
         prim = stage.GetPrimAtPath(Sdf.Path(str(mesh_path)))
         if not prim or not prim.IsA(UsdGeom.Mesh):
             raise BadInputError(f"{where}: <{mesh_path}> is not a Mesh prim")
+        reason = "named with --mesh"
     else:
         found = meshes(stage)
         if not found:
             raise BadInputError(f"{where}: the stage has no Mesh prim")
-        if len(found) > 1:
-            paths = ", ".join(str(p.GetPath()) for p in found[:4])
-            raise BadInputError(f"{where}: {len(found)} meshes ({paths}{', ...' if len(found) > 4 else ''}); "
-                                "name the body with --mesh")
-        prim = found[0]
+        if len(found) == 1:
+            prim, reason = found[0], "the only mesh"
+        else:
+            sizes = [_body_size(p) for p in found]
+            prim = found[int(np.argmax(sizes))]
+            closed = max(sizes)[0]
+            reason = (f"the largest {'closed ' if closed else ''}mesh of {len(found)} "
+                      f"({'none is closed: by area' if not closed else 'by enclosed volume'}); "
+                      "name another with --mesh")
     if prim.IsInstanceProxy() or prim.IsInPrototype():
         raise BadInputError(f"{where}: mesh <{prim.GetPath()}> is inside an instance; make it "
                             "uninstanced (rigged characters must not be instanced)")
-    return prim
+    return prim, reason
+
+
+def _body_size(prim):
+    """``(closed, size)``: closed meshes first, then by volume (closed) or area (open)."""
+    from ..geometry.contraction import is_closed
+    from ..geometry.surface import enclosed_volume, prepare_surface, triangle_areas
+
+    try:
+        polygons, _ = read_mesh(prim)
+        surface = prepare_surface(polygons.points, polygons.face_counts, polygons.face_indices)
+    except BadInputError:
+        return (False, -1.0)
+    closed = is_closed(surface.triangles)
+    scale3 = surface.scale ** 3
+    if closed:
+        return (True, abs(enclosed_volume(surface.vertices, surface.triangles)) * scale3)
+    return (False, float(triangle_areas(surface.vertices, surface.triangles).sum()) * surface.scale ** 2)
 
 
 def world_matrix(prim, time=Usd.TimeCode.Default()):

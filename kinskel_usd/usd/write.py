@@ -8,6 +8,7 @@ the mesh as ``<SkelRoot>/Skel``, and the mesh gets ``SkelBindingAPI`` with
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,29 +39,36 @@ def joint_paths(names, parents):
     return paths
 
 
-def skel_root_for(mesh_prim):
-    """The SkelRoot that will hold the mesh: an existing SkelRoot ancestor, else the mesh's
-    top-level ancestor made a SkelRoot.
+def skel_root_path(mesh_prim):
+    """Where the SkelRoot holding the mesh is or will be: an existing SkelRoot ancestor,
+    else the mesh's top-level ancestor.
 
     Raises
     ------
     BadInputError
         If the mesh is a root prim, or its top-level ancestor is a prim of another kind.
     """
+    stage = mesh_prim.GetStage()
     for ancestor in mesh_prim.GetPath().GetAncestorsRange():
-        prim = mesh_prim.GetStage().GetPrimAtPath(ancestor)
-        if prim.IsA(UsdSkel.Root):
-            return prim
+        if stage.GetPrimAtPath(ancestor).IsA(UsdSkel.Root):
+            return ancestor
     path = mesh_prim.GetPath()
     if path.GetParentPath() == Sdf.Path.absoluteRootPath:
         raise BadInputError(f"mesh <{path}> is a root prim; put it under an Xform so that a "
                             "SkelRoot can hold it")
-    top = mesh_prim.GetStage().GetPrimAtPath(path.GetPrefixes()[0])
+    top = stage.GetPrimAtPath(path.GetPrefixes()[0])
     if top.GetTypeName() not in GROUPING_TYPES:
         raise BadInputError(f"<{top.GetPath()}> (a {top.GetTypeName()}) holds mesh <{path}>; only an "
                             "Xform or Scope can become its SkelRoot")
-    top.SetTypeName("SkelRoot")
-    return top
+    return top.GetPath()
+
+
+def skel_root_for(mesh_prim):
+    """The SkelRoot prim that holds the mesh, made one if needed (see :func:`skel_root_path`)."""
+    root = mesh_prim.GetStage().GetPrimAtPath(skel_root_path(mesh_prim))
+    if not root.IsA(UsdSkel.Root):
+        root.SetTypeName("SkelRoot")
+    return root
 
 
 def _free_child_path(prim, name):
@@ -72,7 +80,7 @@ def _free_child_path(prim, name):
     return path
 
 
-def write_rig(stage, mesh_prim, skeleton, weights):
+def write_rig(stage, mesh_prim, skeleton, weights, *, others=()):
     """Author a skeleton and bind a mesh to it on ``stage`` (at its current edit target).
 
     Parameters
@@ -84,14 +92,15 @@ def write_rig(stage, mesh_prim, skeleton, weights):
         Bind transforms in world space.
     weights : kinskel_usd.model.SkinWeights
         One row per mesh point.
+    others : sequence of (Usd.Prim, SkinWeights)
+        More meshes under the same SkelRoot to bind to the skeleton (clothes, eyes, hair).
 
     Returns
     -------
     RigPaths
     """
     root = skel_root_for(mesh_prim)
-    root_world = world_matrix(root)
-    to_skeleton = np.linalg.inv(root_world)
+    to_skeleton = np.linalg.inv(world_matrix(root))
 
     skel = UsdSkel.Skeleton.Define(stage, _free_child_path(root, "Skel"))
     bind = to_skeleton @ skeleton.bind_transforms
@@ -104,22 +113,41 @@ def write_rig(stage, mesh_prim, skeleton, weights):
     skel.CreateBindTransformsAttr(matrices_to_usd(bind))
     skel.CreateRestTransformsAttr(matrices_to_usd(local))
 
-    binding = UsdSkel.BindingAPI.Apply(mesh_prim)
-    binding.CreateSkeletonRel().SetTargets([skel.GetPath()])
-    k = weights.indices.shape[1]
-    indices = binding.CreateJointIndicesPrimvar(False, k)
-    indices.Set(Vt.IntArray.FromNumpy(weights.indices.astype(np.int32).ravel()))
-    values = binding.CreateJointWeightsPrimvar(False, k)
-    values.Set(Vt.FloatArray.FromNumpy(weights.weights.astype(np.float32).ravel()))
-    mesh_world = world_matrix(mesh_prim)
-    binding.CreateGeomBindTransformAttr(matrix_to_usd(to_skeleton @ mesh_world))
-
-    points = np.array(UsdGeom.Mesh(mesh_prim).GetPointsAttr().Get(), dtype=np.float64)
-    in_root = transform_points(to_skeleton @ mesh_world, points)
-    lo, hi = in_root.min(axis=0), in_root.max(axis=0)
-    UsdGeom.Boundable(root).CreateExtentAttr(
-        Vt.Vec3fArray([Gf.Vec3f(*lo.tolist()), Gf.Vec3f(*hi.tolist())]))
+    bounds = []
+    for prim, prim_weights in [(mesh_prim, weights), *others]:
+        bounds.append(bind_mesh(prim, skel.GetPath(), to_skeleton, prim_weights))
+    bounds = np.concatenate(bounds)
+    UsdGeom.Boundable(root).CreateExtentAttr(Vt.Vec3fArray(
+        [Gf.Vec3f(*bounds.min(axis=0).tolist()), Gf.Vec3f(*bounds.max(axis=0).tolist())]))
     return RigPaths(root.GetPath(), skel.GetPath(), mesh_prim.GetPath())
+
+
+def bind_mesh(prim, skeleton_path, to_skeleton, weights):
+    """Apply SkelBindingAPI to a mesh with its influences; returns its points in skeleton space.
+
+    Typeless prims between the SkelRoot and the mesh become Scopes: UsdSkel does not look
+    for bindings below a prim without a type.
+    """
+    stage = prim.GetStage()
+    for ancestor in prim.GetPath().GetParentPath().GetAncestorsRange():
+        holder = stage.GetPrimAtPath(ancestor)
+        if holder.IsA(UsdSkel.Root):
+            break
+        if not holder.GetTypeName():
+            holder.SetTypeName("Scope")
+            warnings.warn(f"typeless prim <{ancestor}> became a Scope so that UsdSkel finds the "
+                          "meshes under it")
+    binding = UsdSkel.BindingAPI.Apply(prim)
+    binding.CreateSkeletonRel().SetTargets([skeleton_path])
+    k = weights.indices.shape[1]
+    binding.CreateJointIndicesPrimvar(False, k).Set(
+        Vt.IntArray.FromNumpy(weights.indices.astype(np.int32).ravel()))
+    binding.CreateJointWeightsPrimvar(False, k).Set(
+        Vt.FloatArray.FromNumpy(weights.weights.astype(np.float32).ravel()))
+    geom_bind = to_skeleton @ world_matrix(prim)
+    binding.CreateGeomBindTransformAttr(matrix_to_usd(geom_bind))
+    points = np.array(UsdGeom.Mesh(prim).GetPointsAttr().Get(), dtype=np.float64)
+    return transform_points(geom_bind, points)
 
 
 def skinned_points(stage, skel_root, time):
