@@ -1,0 +1,41 @@
+"""Bending knees and elbows by 90 degrees: heat weights against rigid weights.
+
+Figures for every body are printed by benchmarks/bench_weights.py. Measured there: rigid
+weights stretch the edges at the joint 2-10 times their length (the mesh tears open at the
+crease), heat weights never double an edge; heat weights lose 0.15-0.6 % of the body's
+volume at a 90 degree bend (the collapse of linear blend skinning), rigid ones change it by
+0.01-0.15 % only because stretched and interpenetrating parts cancel.
+"""
+import warnings
+
+import numpy as np
+import pytest
+
+from kinskel_usd.model import Markers, PolygonMesh
+from kinskel_usd.options import RigOptions
+from kinskel_usd.rigging import rig_mesh
+from deformation_figures import BENDS, deformation
+from realdata import body, clicked_markers
+
+
+@pytest.fixture(scope="module", params=["mh_base_neutral", "cesium_man"])
+def rigs(request):
+    points, triangles, truth, front = body(request.param)
+    markers = clicked_markers(points, triangles, truth, front)
+    mesh = PolygonMesh(points, np.full(len(triangles), 3), triangles.ravel())
+    found = Markers(tuple(markers), np.array(list(markers.values())))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return mesh, {kind: rig_mesh(mesh, found, options=RigOptions(weights=kind))
+                      for kind in ("heat", "rigid")}
+
+
+@pytest.mark.parametrize("joint", BENDS)
+def test_heat_weights_do_not_tear_and_nothing_flies_off(rigs, joint):
+    mesh, by_kind = rigs
+    figures, apart = deformation(mesh, by_kind, joint)
+    heat, rigid = figures["heat"], figures["rigid"]
+    assert heat[2] < 1.0  # no edge near the joint stretched to twice its length
+    assert rigid[2] > 2 * heat[2]  # rigid weights tear the crease open
+    assert heat[3] < 0.01  # the body keeps 99 % of its volume
+    assert apart < 0.10  # no point more than 10 % of the height from its rigid place
