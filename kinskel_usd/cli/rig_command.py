@@ -11,6 +11,10 @@ def add_parser(sub):
     parser.add_argument("--markers", help="JSON markers in world space, instead of the stage's")
     parser.add_argument("--mesh", help="prim path of the body mesh (default: the only mesh)")
     parser.add_argument("--report", help="write a JSON report of joints, contraction and timings")
+    parser.add_argument("--weights", choices=("heat", "rigid"), default="heat",
+                        help="bone-heat skin weights (default) or rigid nearest-bone ones")
+    parser.add_argument("--max-influences", type=int, default=4,
+                        help="joints that may move one point (default 4)")
     parser.add_argument("--no-cache", action="store_true", help="do not reuse a cached contraction")
     parser.add_argument("--overwrite", action="store_true", help="allow replacing the input file")
     parser.set_defaults(run=run)
@@ -21,7 +25,8 @@ def run(args):
     from ..options import RigOptions
 
     result = rig_file(args.input, args.output, markers=args.markers, mesh=args.mesh,
-                      report_path=args.report, options=RigOptions(use_cache=not args.no_cache),
+                      report_path=args.report, options=RigOptions(use_cache=not args.no_cache, weights=args.weights,
+                                         max_influences=args.max_influences),
                       overwrite=args.overwrite)
     if not args.quiet:
         contraction = result.report["contraction"]
