@@ -248,3 +248,75 @@ def pose_file(input_path, output_path, turns, *, skeleton=None, time=1.0, overwr
         stage.SetFramesPerSecond(24.0)
     save_layer(stage.GetRootLayer(), output_path)
     return str(path)
+
+
+def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleton=None,
+             reference_frame=0):
+    """Retarget a BVH clip onto the skeleton of a rigged stage, as a SkelAnimation.
+
+    Parameters
+    ----------
+    stage : pxr.Usd.Stage
+        A rigged stage; authored at its current edit target.
+    motion : str, Path or kinskel_usd.motion.bvh.Motion
+        A BVH file or a clip already read.
+    joint_map : dict or str/Path, optional
+        Target joint -> source joint (a JSON file holds the same); default automatic.
+    fps : float, optional
+        Frame rate instead of the file's.
+    in_place : bool
+        Keep the root over the origin.
+    skeleton : str, optional
+        Prim path of the Skeleton; default the only one.
+
+    Returns
+    -------
+    dict
+        The report: joint map, unmapped joints, frames, frame rate, paths.
+    """
+    from .motion.bvh import Motion, read_bvh
+    from .motion.retarget import retarget as retarget_motion
+    from .usd.read import find_skeleton, read_skeleton, up_vector
+    from .usd.write import write_animation
+
+    clip = motion if isinstance(motion, Motion) else read_bvh(motion, fps=fps)
+    if isinstance(joint_map, (str, Path)):
+        try:
+            joint_map = json.loads(Path(joint_map).read_text(encoding="utf-8-sig"))
+        except (OSError, ValueError) as error:
+            raise BadInputError(f"{joint_map}: cannot read the joint map ({error})") from None
+        if not isinstance(joint_map, dict) or not all(isinstance(v, str) for v in joint_map.values()):
+            raise BadInputError(f"joint map: expected {{\"TargetJoint\": \"SourceJoint\", ...}}")
+    prim = find_skeleton(stage, skeleton)
+    target = read_skeleton(prim)
+    moved = retarget_motion(clip, target, up=up_vector(stage), joint_map=joint_map,
+                            in_place=in_place, fps=fps, reference_frame=reference_frame)
+    times = [float(t) for t in range(1, len(moved.local) + 1)]
+    path = write_animation(stage, prim, moved.local, times, world=moved.world)
+    stage.SetStartTimeCode(times[0])
+    stage.SetEndTimeCode(times[-1])
+    stage.SetTimeCodesPerSecond(moved.fps)
+    stage.SetFramesPerSecond(moved.fps)
+    report = dict(moved.report)
+    report.update({"animation": str(path), "skeleton": str(prim.GetPath()),
+                   "start_time_code": times[0], "end_time_code": times[-1],
+                   "warnings": list(clip.warnings)})
+    return report
+
+
+def retarget_file(rigged_path, motion_path, output_path, *, joint_map=None, fps=None,
+                  in_place=False, report_path=None, overwrite=False):
+    """Path form of :func:`retarget`: the rigged file and the clip in, a new file out."""
+    from pxr import Usd
+
+    from .usd.output import check_output_path, save_layer
+    from .usd.read import open_stage
+
+    check_output_path(output_path, inputs=[rigged_path, motion_path], overwrite=overwrite)
+    stage = Usd.Stage.Open(open_stage(rigged_path).Flatten())
+    report = retarget(stage, motion_path, joint_map=joint_map, fps=fps, in_place=in_place)
+    save_layer(stage.GetRootLayer(), output_path)
+    report.update({"input": str(rigged_path), "motion": str(motion_path), "output": str(output_path)})
+    if report_path:
+        write_report(report, report_path)
+    return report

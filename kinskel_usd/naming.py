@@ -23,8 +23,16 @@ _ROLE_STEMS = {
     "head": ("head",),
     "clavicle": ("shoulder", "clavicle", "collar", "collarbone"),
     "upper_arm": ("arm", "upperarm", "humerus", "shldr", "uparm"),
+    "forearm": ("forearm", "lowerarm", "loarm", "elbow", "radius", "forarm"),
+    "hand": ("hand", "wrist", "palm"),
     "thigh": ("upleg", "thigh", "upperleg", "femur", "hip"),
+    "shin": ("leg", "knee", "calf", "lowerleg", "loleg", "shin", "shank"),
+    "foot": ("foot", "ankle"),
+    "toe": ("toebase", "toe", "toes", "ball", "toe0"),
 }
+#: the limb chains, root to tip
+ARM = ("clavicle", "upper_arm", "forearm", "hand")
+LEG = ("thigh", "shin", "foot", "toe")
 #: roles whose joints sit in thick parts of the body (pelvis, trunk, limb roots)
 THICK_ROLES = frozenset({"pelvis", "spine", "neck", "head", "clavicle", "upper_arm", "thigh"})
 
@@ -66,8 +74,12 @@ def side(name):
 def role(name):
     """The body part a joint name stands for, or None when the name says nothing known.
 
-    Side-less ``hip`` is the pelvis; ``LeftHip`` is the thigh (old Biovision naming).
+    Side-less ``hip`` is the pelvis; ``LeftHip`` is the thigh (old Biovision naming). Names
+    starting with ``__`` are MakeHuman's helper bones (``__UpLeg_L`` leads from the pelvis
+    to the hip) and have no role.
     """
+    if name.strip().startswith("__"):
+        return None
     which, rest = _split_side(name)
     stem = rest.replace("_", "")
     if stem in ("hip", "hips") and which == CENTRE:

@@ -172,7 +172,8 @@ def skinned_points(stage, skel_root, time):
     return np.concatenate(out) if out else np.zeros((0, 3))
 
 
-def write_animation(stage, skeleton_prim, local, times, *, name="Anim", extent=True):
+def write_animation(stage, skeleton_prim, local, times, *, name="Anim", extent=True,
+                    world=None):
     """Author a SkelAnimation of joint-local matrices and bind it to the skeleton.
 
     Parameters
@@ -187,7 +188,9 @@ def write_animation(stage, skeleton_prim, local, times, *, name="Anim", extent=T
     name : str
         Name of the SkelAnimation prim, under the Skeleton.
     extent : bool
-        Author a time-sampled extent on the SkelRoot from the skinned points.
+        Author a time-sampled extent on the SkelRoot: from the skinned points, or, given
+        ``world`` (the joints' skeleton-space matrices per frame, for long clips), from the
+        joints' box grown by how far the bound points reach from their nearest joint.
 
     Returns
     -------
@@ -215,9 +218,31 @@ def write_animation(stage, skeleton_prim, local, times, *, name="Anim", extent=T
     root = UsdSkel.Root.Find(skeleton_prim)
     if extent and root:
         attr = UsdGeom.Boundable(root.GetPrim()).CreateExtentAttr()
-        for time in times:
-            points = skinned_points(stage, root.GetPrim(), time)
-            if len(points):
+        reach = _reach_from_joints(stage, root.GetPrim(), skel) if world is not None else None
+        for frame, time in enumerate(times):
+            if world is None:
+                points = skinned_points(stage, root.GetPrim(), time)
+                if not len(points):
+                    continue
                 lo, hi = points.min(axis=0), points.max(axis=0)
-                attr.Set(Vt.Vec3fArray([Gf.Vec3f(*lo.tolist()), Gf.Vec3f(*hi.tolist())]), time)
+            else:
+                joints = world[frame, :, :3, 3]
+                lo, hi = joints.min(axis=0) - reach, joints.max(axis=0) + reach
+            attr.Set(Vt.Vec3fArray([Gf.Vec3f(*lo.tolist()), Gf.Vec3f(*hi.tolist())]), time)
     return anim.GetPath()
+
+
+def _reach_from_joints(stage, root, skel):
+    """How far the bound points reach from their nearest joint in the bind pose."""
+    from scipy.spatial import cKDTree
+
+    binds = np.array([np.array(m).reshape(4, 4).T for m in skel.GetBindTransformsAttr().Get()])
+    tree = cKDTree(binds[:, :3, 3])
+    reach = 0.0
+    for prim in Usd.PrimRange(root):
+        if prim.HasAPI(UsdSkel.BindingAPI) and prim.IsA(UsdGeom.Mesh):
+            binding = UsdSkel.BindingAPI(prim)
+            geom_bind = np.array(binding.GetGeomBindTransformAttr().Get() or Gf.Matrix4d(1)).reshape(4, 4).T
+            points = transform_points(geom_bind, np.array(UsdGeom.Mesh(prim).GetPointsAttr().Get(), float))
+            reach = max(reach, float(tree.query(points)[0].max()))
+    return reach

@@ -1,0 +1,243 @@
+"""Retargeting motion capture onto a skeleton of other proportions, joint counts and rest pose.
+
+Notation: world rotations G, joint-local L, ``G_j = G_parent(j) L_j``; s = source (the BVH),
+t = target (our skeleton), "ref" = a pose in which both hold the same posture.
+
+1. The source's reference posture is one of its frames (CMU files: frame 0, a T-pose added
+   by the converter, then left out of the output).
+2. The target's reference pose is built from its bind pose by walking root to leaves and
+   turning each bone onto the direction of the mapped source segment in the source's
+   reference frame, so that an A-pose target and a T-pose source are never paired directly.
+3. Rotations transfer in world space: ``G_t[k](t) = C G_s[m](t) G_s_ref[m]^-1 C^-1 G_t_ref[k]``
+   with C the change of up axis; unmapped target joints follow their parents.
+4. The root moves by ``p_t(t) = C h (p_s(t) - p_s_ref) + p_t_ref``, h the ratio of hip
+   heights above the floor (which also carries the change of units).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from ..errors import BadInputError
+from .bvh import world_transforms
+from .joint_map import JointMap, automatic_joint_map
+
+#: A frame 0 this many times farther from frame 1 than frame 1 is from frame 2 is a
+#: synthetic reference pose (the CMU converters' T-pose), left out of the output.
+SYNTHETIC_REFERENCE_JUMP = 8.0
+
+
+@dataclass(frozen=True)
+class Retargeted:
+    """Motion on the target skeleton.
+
+    Attributes
+    ----------
+    local : (f, k, 4, 4) float64 ndarray
+        Joint-local matrices of the target per frame (target joint order).
+    world : (f, k, 4, 4) float64 ndarray
+        Joint-to-skeleton-space matrices per frame.
+    fps : float
+    source_frames : (f,) int64 ndarray
+        The source frame each output frame comes from.
+    joint_map : JointMap
+    report : dict
+    """
+
+    local: np.ndarray
+    world: np.ndarray
+    fps: float
+    source_frames: np.ndarray
+    joint_map: JointMap
+    report: dict = field(default_factory=dict)
+
+
+def up_axis_of(positions, parents, names):
+    """The unit axis (±X, ±Y or ±Z) pointing from the root to the head in a pose."""
+    from .. import naming
+
+    root = int(np.flatnonzero(np.asarray(parents) < 0)[0])
+    heads = [j for j, n in enumerate(names) if naming.role(n) == "head"]
+    top = heads[0] if heads else int(np.argmax(np.linalg.norm(positions - positions[root], axis=1)))
+    direction = positions[top] - positions[root]
+    axis = np.zeros(3)
+    k = int(np.argmax(np.abs(direction)))
+    axis[k] = np.sign(direction[k]) or 1.0
+    return axis
+
+
+def _rotation_between(a, b):
+    """The smallest rotation taking unit vector a onto unit vector b, (3, 3)."""
+    v = np.cross(a, b)
+    c = float(a @ b)
+    if np.linalg.norm(v) < 1e-12:
+        if c > 0:
+            return np.eye(3)
+        axis = np.cross(a, [1.0, 0, 0]) if abs(a[0]) < 0.9 else np.cross(a, [0, 1.0, 0])
+        return Rotation.from_rotvec(np.pi * axis / np.linalg.norm(axis)).as_matrix()
+    angle = np.arctan2(np.linalg.norm(v), c)
+    return Rotation.from_rotvec(v / np.linalg.norm(v) * angle).as_matrix()
+
+
+def _height_above_floor(positions, joint, up):
+    heights = positions @ up
+    return float(heights[joint] - heights.min())
+
+
+def synthetic_reference(world):
+    """Whether frame 0 of a clip is a pose added before the capture (a jump to frame 1)."""
+    if len(world) < 3:
+        return False
+    first = np.linalg.norm(world[1, :, :3, 3] - world[0, :, :3, 3], axis=1).mean()
+    second = np.linalg.norm(world[2, :, :3, 3] - world[1, :, :3, 3], axis=1).mean()
+    return bool(first > SYNTHETIC_REFERENCE_JUMP * max(second, 1e-12))
+
+
+def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_frame=0,
+             keep_reference=None, in_place=False, fps=None):
+    """Retarget a BVH clip onto a skeleton.
+
+    Parameters
+    ----------
+    motion : kinskel_usd.motion.bvh.Motion
+    skeleton : kinskel_usd.model.Skeleton
+        The target in its bind pose (skeleton space).
+    up : (3,) array_like
+        The target's up direction.
+    joint_map : dict of str to str, optional
+        Target joint -> source joint; default :func:`automatic_joint_map`.
+    reference_frame : int
+        The source frame that holds the reference posture.
+    keep_reference : bool, optional
+        Keep that frame in the output; default: drop it when it is synthetic (see
+        :func:`synthetic_reference`).
+    in_place : bool
+        Keep the root over the origin (its horizontal motion removed).
+    fps : float, optional
+        Frame rate instead of the clip's.
+
+    Returns
+    -------
+    Retargeted
+
+    Raises
+    ------
+    BadInputError
+        A map naming joints that do not exist, or no mapped joint at all.
+    """
+    up = np.asarray(up, dtype=np.float64) / np.linalg.norm(up)
+    source_world = world_transforms(motion)
+    if not 0 <= reference_frame < motion.frames:
+        raise BadInputError(f"reference frame {reference_frame} is outside 0..{motion.frames - 1}")
+    reference = source_world[reference_frame]
+    source_up = up_axis_of(reference[:, :3, 3], motion.parents, motion.names)
+    change = _rotation_between(source_up, up)  # C: source world -> target world
+
+    target_names = list(skeleton.names)
+    if joint_map is None:
+        mapping = automatic_joint_map(motion.names, motion.parents, reference[:, :3, 3],
+                                      target_names, skeleton.parents, skeleton.positions)
+    else:
+        unknown = [k for k in joint_map if k not in target_names] + \
+                  [m for m in joint_map.values() if m not in motion.names]
+        if unknown:
+            raise BadInputError(f"joint map names joints that do not exist: {unknown[:5]}")
+        mapping = JointMap(dict(joint_map), tuple(n for n in target_names if n not in joint_map),
+                           tuple(n for n in motion.names if n not in joint_map.values()))
+    if not mapping.pairs:
+        raise BadInputError("no target joint could be mapped to a source joint (pass --map)")
+    source_index = {n: i for i, n in enumerate(motion.names)}
+    mapped = {target_names.index(k): source_index[m] for k, m in mapping.pairs.items()}
+
+    target_ref = _reference_pose(skeleton, mapped, reference, change)
+    root = int(np.flatnonzero(skeleton.parents < 0)[0])
+    if root not in mapped:
+        raise BadInputError(f"the target's root {target_names[root]!r} has no source joint")
+
+    drop = synthetic_reference(source_world) if keep_reference is None else not keep_reference
+    frames = np.arange(motion.frames)
+    if drop and reference_frame == 0:
+        frames = frames[1:]
+    rotations = source_world[frames][:, :, :3, :3]
+    reference_inverse = np.transpose(reference[:, :3, :3], (0, 2, 1))
+
+    m_root = mapped[root]
+    source_height = _height_above_floor(reference[:, :3, 3] @ change.T, m_root, up)
+    target_height = _height_above_floor(target_ref[:, :3, 3], root, up)
+    scale = target_height / source_height if source_height > 0 else 1.0
+    travel = (source_world[frames][:, m_root, :3, 3] - reference[m_root, :3, 3]) @ change.T
+    root_path = scale * travel + target_ref[root, :3, 3]
+    if in_place:  # keep the height, stay over the reference position
+        root_path -= scale * (travel - np.outer(travel @ up, up))
+
+    bind_local = skeleton.local_transforms()
+    count = len(target_names)
+    world = np.tile(np.eye(4), (len(frames), count, 1, 1))
+    for k in _order(skeleton.parents):
+        parent = skeleton.parents[k]
+        if k in mapped:
+            m = mapped[k]
+            delta = change @ rotations[:, m] @ reference_inverse[m] @ change.T
+            world[:, k, :3, :3] = delta @ target_ref[k, :3, :3]
+        else:
+            world[:, k, :3, :3] = world[:, parent, :3, :3] @ _ref_local(target_ref, skeleton.parents, k)
+        if parent >= 0:
+            world[:, k, :3, 3] = world[:, parent, :3, :3] @ bind_local[k, :3, 3] + world[:, parent, :3, 3]
+        else:
+            world[:, k, :3, 3] = root_path
+    local = world.copy()
+    for k in range(count):
+        parent = skeleton.parents[k]
+        if parent >= 0:
+            local[:, k] = np.linalg.inv(world[:, parent]) @ world[:, k]
+    report = {
+        "source_frames": int(motion.frames), "frames": int(len(frames)),
+        "reference_frame": int(reference_frame), "reference_dropped": bool(drop and reference_frame == 0),
+        "source_frames_used": [int(frames[0]), int(frames[-1]) + 1],
+        "source_up": source_up.tolist(), "hip_height_ratio": scale,
+        "fps": float(fps or motion.fps), **mapping.as_dict(),
+    }
+    return Retargeted(local, world, float(fps or motion.fps), frames, mapping, report)
+
+
+def _order(parents):
+    from ..geometry.skeleton_graph import topological_order
+
+    roots = np.flatnonzero(np.asarray(parents) < 0)
+    order = []
+    for r in roots:
+        order.extend(topological_order(parents, int(r)).tolist())
+    return order
+
+
+def _ref_local(target_ref, parents, k):
+    parent = parents[k]
+    return target_ref[parent, :3, :3].T @ target_ref[k, :3, :3]
+
+
+def _reference_pose(skeleton, mapped, reference, change):
+    """Target world matrices in the source's reference posture (see the module docstring)."""
+    parents = skeleton.parents
+    bind = skeleton.bind_transforms
+    local = skeleton.local_transforms()
+    children = {k: [c for c in range(len(parents)) if parents[c] == k] for k in range(len(parents))}
+    pose = bind.copy()
+    for k in _order(parents):
+        parent = parents[k]
+        if parent >= 0:
+            pose[k] = pose[parent] @ local[k]
+        targets = [c for c in children[k] if c in mapped and k in mapped
+                   and np.linalg.norm(local[c, :3, 3]) > 0]
+        if not targets:
+            continue
+        c = max(targets, key=lambda c: np.linalg.norm(local[c, :3, 3]))
+        source_segment = change @ (reference[mapped[c], :3, 3] - reference[mapped[k], :3, 3])
+        if np.linalg.norm(source_segment) <= 1e-9 * max(np.linalg.norm(reference[:, :3, 3]), 1e-300):
+            continue
+        current = pose[k, :3, :3] @ local[c, :3, 3]
+        turn = _rotation_between(current / np.linalg.norm(current),
+                                 source_segment / np.linalg.norm(source_segment))
+        pose[k, :3, :3] = turn @ pose[k, :3, :3]
+    return pose
