@@ -286,7 +286,7 @@ def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleto
         except (OSError, ValueError) as error:
             raise BadInputError(f"{joint_map}: cannot read the joint map ({error})") from None
         if not isinstance(joint_map, dict) or not all(isinstance(v, str) for v in joint_map.values()):
-            raise BadInputError(f"joint map: expected {{\"TargetJoint\": \"SourceJoint\", ...}}")
+            raise BadInputError("joint map: expected {\"TargetJoint\": \"SourceJoint\", ...}")
     prim = find_skeleton(stage, skeleton)
     target = read_skeleton(prim)
     moved = retarget_motion(clip, target, up=up_vector(stage), joint_map=joint_map,

@@ -39,8 +39,12 @@ def test_frames_are_rotations_with_y_along_the_bone_to_the_main_child():
     ("thigh_l", "left", "thigh"), ("Bip01 L Thigh", "left", "thigh"), ("hip.R", "right", "thigh"),
     ("Hips", "centre", "pelvis"), ("pelvis", "centre", "pelvis"), ("LeftHip", "left", "thigh"),
     ("Spine1", "centre", "spine"), ("lShldr", "left", "upper_arm"),
-    ("LeftShoulder", "left", "clavicle"), ("RightLeg", "right", None),
+    ("LeftShoulder", "left", "clavicle"), ("RightLeg", "right", "shin"),
     ("arm_joint_L_2", "left", None), ("Head", "centre", "head"),
+    ("LeftElbow", "left", "forearm"), ("LoArm_L", "left", "forearm"), ("LeftWrist", "left", "hand"),
+    ("RightKnee", "right", "shin"), ("calf_r", "right", "shin"), ("LeftAnkle", "left", "foot"),
+    ("LeftToe", "left", "toe"), ("ball_l", "left", "toe"), ("__UpLeg_L", "left", None),
+    ("LHipJoint", "left", None),
 ])
 def test_names_tell_side_and_role(name, side, role):
     assert naming.side(name) == side
