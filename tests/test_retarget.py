@@ -61,6 +61,12 @@ def test_output_passes_the_checks_and_plays_at_the_clip_rate(retargeted):
     assert stage.GetFramesPerSecond() == pytest.approx(motion.fps)
     assert stage.GetEndTimeCode() - stage.GetStartTimeCode() + 1 == report["frames"]
     assert report["frames"] == motion.frames - (1 if report["reference_dropped"] else 0)
+    anim = next(p for p in stage.Traverse() if p.IsA(UsdSkel.Animation))
+    rotations = UsdSkel.Animation(anim).GetRotationsAttr()
+    times = rotations.GetTimeSamples()
+    quats = np.array([np.array(rotations.Get(t)) for t in times[:200]])  # x, y, z, w
+    assert (np.einsum("fkq,fkq->fk", quats[1:], quats[:-1]) >= 0).all()  # continuous signs
+    assert len(UsdSkel.Animation(anim).GetJointsAttr().Get()) == 19
 
 
 def test_limb_bones_follow_the_mapped_source_segments(retargeted):

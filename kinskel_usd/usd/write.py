@@ -204,16 +204,20 @@ def write_animation(stage, skeleton_prim, local, times, *, name="Anim", extent=T
     translations = anim.CreateTranslationsAttr()
     rotations = anim.CreateRotationsAttr()
     scales = anim.CreateScalesAttr()
-    count = local.shape[1]
-    previous = None
+    frames, count = local.shape[:2]
+    quats = Rotation.from_matrix(local[:, :, :3, :3].reshape(-1, 3, 3)).as_quat().reshape(frames, count, 4)
+    # keep quaternion signs continuous over time: flip where a frame turns away from the last
+    if frames > 1:
+        turned = np.einsum("fkq,fkq->fk", quats[1:], quats[:-1]) < 0
+        flips = np.cumsum(turned, axis=0) % 2 == 1
+        quats[1:][flips] *= -1
+    quats = quats.astype(np.float32)  # x, y, z, w: the layout of Vt.QuatfArray
+    moves = local[:, :, :3, 3].astype(np.float32)
+    unit = Vt.Vec3hArray([Gf.Vec3h(1, 1, 1)] * count)
     for frame, time in enumerate(times):
-        quats = Rotation.from_matrix(local[frame, :, :3, :3]).as_quat()  # x, y, z, w
-        if previous is not None:  # keep signs continuous over time
-            quats[np.einsum("ij,ij->i", quats, previous) < 0] *= -1
-        previous = quats
-        translations.Set(Vt.Vec3fArray.FromNumpy(local[frame, :, :3, 3].astype(np.float32)), time)
-        rotations.Set(Vt.QuatfArray.FromNumpy(quats.astype(np.float32)), time)
-        scales.Set(Vt.Vec3hArray([Gf.Vec3h(1, 1, 1)] * count), time)
+        translations.Set(Vt.Vec3fArray.FromNumpy(moves[frame]), time)
+        rotations.Set(Vt.QuatfArray.FromNumpy(quats[frame]), time)
+        scales.Set(unit, time)
     UsdSkel.BindingAPI.Apply(skeleton_prim).CreateAnimationSourceRel().SetTargets([anim.GetPath()])
     root = UsdSkel.Root.Find(skeleton_prim)
     if extent and root:
