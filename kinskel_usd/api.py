@@ -251,7 +251,7 @@ def pose_file(input_path, output_path, turns, *, skeleton=None, time=1.0, overwr
 
 
 def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleton=None,
-             reference_frame=0):
+             reference_frame=0, foot_fix=True):
     """Retarget a BVH clip onto the skeleton of a rigged stage, as a SkelAnimation.
 
     Parameters
@@ -268,11 +268,15 @@ def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleto
         Keep the root over the origin.
     skeleton : str, optional
         Prim path of the Skeleton; default the only one.
+    reference_frame : int
+        The source frame holding the reference posture.
+    foot_fix : bool
+        Pin feet in contact with the floor.
 
     Returns
     -------
     dict
-        The report: joint map, unmapped joints, frames, frame rate, paths.
+        The report: joint map, unmapped joints, frames, frame rate, foot contacts, paths.
     """
     from .motion.bvh import Motion, read_bvh
     from .motion.retarget import retarget as retarget_motion
@@ -290,7 +294,8 @@ def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleto
     prim = find_skeleton(stage, skeleton)
     target = read_skeleton(prim)
     moved = retarget_motion(clip, target, up=up_vector(stage), joint_map=joint_map,
-                            in_place=in_place, fps=fps, reference_frame=reference_frame)
+                            in_place=in_place, fps=fps, reference_frame=reference_frame,
+                            foot_fix=foot_fix)
     times = [float(t) for t in range(1, len(moved.local) + 1)]
     path = write_animation(stage, prim, moved.local, times, world=moved.world)
     stage.SetStartTimeCode(times[0])
@@ -305,7 +310,7 @@ def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleto
 
 
 def retarget_file(rigged_path, motion_path, output_path, *, joint_map=None, fps=None,
-                  in_place=False, report_path=None, overwrite=False):
+                  in_place=False, foot_fix=True, report_path=None, overwrite=False):
     """Path form of :func:`retarget`: the rigged file and the clip in, a new file out."""
     from pxr import Usd
 
@@ -314,9 +319,33 @@ def retarget_file(rigged_path, motion_path, output_path, *, joint_map=None, fps=
 
     check_output_path(output_path, inputs=[rigged_path, motion_path], overwrite=overwrite)
     stage = Usd.Stage.Open(open_stage(rigged_path).Flatten())
-    report = retarget(stage, motion_path, joint_map=joint_map, fps=fps, in_place=in_place)
+    report = retarget(stage, motion_path, joint_map=joint_map, fps=fps, in_place=in_place,
+                      foot_fix=foot_fix)
     save_layer(stage.GetRootLayer(), output_path)
     report.update({"input": str(rigged_path), "motion": str(motion_path), "output": str(output_path)})
+    if report_path:
+        write_report(report, report_path)
+    return report
+
+
+def animate_file(input_path, motion_path, output_path, *, markers=None, mesh=None, options=None,
+                 joint_map=None, fps=None, in_place=False, foot_fix=True, report_path=None,
+                 overwrite=False):
+    """Rig and retarget in one go: a USD asset with markers and a BVH clip in, an animated,
+    skinned character out. Returns ``{"rig": ..., "retarget": ...}`` reports."""
+    from pxr import Usd
+
+    from .usd.output import check_output_path, save_layer
+    from .usd.read import open_stage
+
+    check_output_path(output_path, inputs=[input_path, motion_path], overwrite=overwrite)
+    stage = Usd.Stage.Open(open_stage(input_path).Flatten())
+    rigged = rig(stage, markers=markers, mesh=mesh, options=options)
+    moved = retarget(stage, motion_path, joint_map=joint_map, fps=fps, in_place=in_place,
+                     foot_fix=foot_fix, skeleton=rigged.skeleton_path)
+    save_layer(stage.GetRootLayer(), output_path)
+    report = {"rig": rigged.report, "retarget": moved, "input": str(input_path),
+              "motion": str(motion_path), "output": str(output_path)}
     if report_path:
         write_report(report, report_path)
     return report

@@ -105,3 +105,29 @@ def test_committed_sample_is_what_the_generator_writes(tmp_path):
                        np.array(mesh.GetFaceVertexIndicesAttr().Get())))
     assert np.array_equal(meshes[0][1], meshes[1][1])
     assert np.allclose(meshes[0][0], meshes[1][0], atol=1e-6)
+
+
+def test_animate_rigs_and_retargets_in_one_go(sample_asset, tmp_path, capsys):
+    need_data()
+    from realdata import DATA
+
+    output = tmp_path / "walking.usda"
+    assert main(["animate", str(sample_asset), str(DATA / "motion/cmu_cgspeed/02_01_walk.bvh"),
+                 "-o", str(output), "--report", str(tmp_path / "r.json")]) == 0
+    assert "343 frames at 120 fps" in capsys.readouterr().out
+    assert_valid_usdskel(output)
+    report = json.loads((tmp_path / "r.json").read_text())
+    assert len(report["rig"]["joints"]) == 19 and report["retarget"]["frames"] == 343
+    assert set(report["retarget"]["foot_contacts"]) == {"LeftFoot", "RightFoot"}
+
+
+def test_retarget_without_foot_fix(sample_asset, tmp_path):
+    need_data()
+    from realdata import DATA
+
+    rigged = tmp_path / "rigged.usda"
+    assert main(["--quiet", "rig", str(sample_asset), "-o", str(rigged)]) == 0
+    assert main(["--quiet", "retarget", str(rigged), str(DATA / "motion/makehuman/walk1.bvh"),
+                 "-o", str(tmp_path / "w.usda"), "--no-foot-fix", "--report",
+                 str(tmp_path / "r.json")]) == 0
+    assert json.loads((tmp_path / "r.json").read_text())["foot_contacts"] == {}

@@ -120,6 +120,26 @@ def test_root_travels_as_far_for_its_size(retargeted, rigged):
     assert target_ratio == pytest.approx(source_ratio, rel=0.10)
 
 
+def test_feet_in_contact_do_not_skate_or_sink(retargeted):
+    from kinskel_usd.motion.foot_contacts import skate_ratio
+
+    clip, _, output, report = retargeted
+    stage, names, world = _joint_world(output)
+    motion = read_bvh(MOTION / clip)
+    source = world_transforms(motion)[report["source_frames_used"][0]:report["source_frames_used"][1]]
+    up_source = np.array(report["source_up"])
+    source_height = np.ptp(source[0, :, :3, 3] @ up_source)
+    height = np.ptp(world[0, :, 1, 3])
+    for side in ("Left", "Right"):
+        ours = world[:, names.index(f"{side}Foot"), :3, 3]
+        theirs = source[:, motion.names.index(report["map"][f"{side}Foot"]), :3, 3]
+        assert skate_ratio(ours, np.array([0, 1.0, 0]), motion.fps, height) <= \
+            skate_ratio(theirs, up_source, motion.fps, source_height) + 0.02
+        for joint in (f"{side}Foot", f"{side}ToeBase"):
+            track = world[:, names.index(joint), 1, 3]
+            assert track.min() >= np.percentile(track, 5) - 0.01 * height
+
+
 def test_report_lists_the_map_and_unmapped_joints(retargeted):
     clip, _, _, report = retargeted
     assert len(report["map"]) == 19 and report["unmapped_target"] == []
@@ -135,11 +155,22 @@ def test_self_retarget_reproduces_the_source():
     motion = read_bvh(MOTION / "cmu_cgspeed/05_06_modern_dance.bvh")
     rest = world_transforms(motion, slice(0, 1))[0]
     skeleton = Skeleton(motion.names, motion.parents, rest)
-    moved = retarget(motion, skeleton, keep_reference=True)
+    moved = retarget(motion, skeleton, keep_reference=True, foot_fix=False)
     assert moved.joint_map.pairs == {n: n for n in motion.names}
     source = world_transforms(motion)[:, :, :3, 3]
     height = np.ptp(source[0] @ up_axis_of(source[0], motion.parents, motion.names))
     assert np.abs(moved.world[:, :, :3, 3] - source).max() <= 1e-4 * height
+
+
+def test_in_place_keeps_the_root_over_its_start(rigged, tmp_path):
+    folder, rig = rigged
+    kinskel_usd.retarget_file(rig, MOTION / "cmu_cgspeed/02_01_walk.bvh", tmp_path / "walk.usda",
+                              in_place=True)
+    _, names, world = _joint_world(tmp_path / "walk.usda")
+    hips = world[:, names.index("Hips"), :3, 3]
+    height = np.ptp(world[0, :, 1, 3])
+    assert np.abs(hips[:, [0, 2]] - hips[0, [0, 2]]).max() < 1e-6 * height
+    assert np.ptp(hips[:, 1]) > 0  # it still bobs up and down
 
 
 def test_fps_override_and_joint_map_file(rigged, tmp_path):

@@ -2,6 +2,17 @@
 from __future__ import annotations
 
 
+def add_options(parser):
+    """Options shared with ``kinskel animate``."""
+    parser.add_argument("--map", help='JSON {"TargetJoint": "SourceJoint", ...} instead of the automatic map')
+    parser.add_argument("--fps", type=float, help="frames per second instead of the file's")
+    parser.add_argument("--in-place", action="store_true", help="keep the root over the origin")
+    parser.add_argument("--no-foot-fix", action="store_true",
+                        help="do not pin feet in contact with the floor (two-bone IK)")
+    parser.add_argument("--report", help="write a JSON report")
+    parser.add_argument("--overwrite", action="store_true", help="allow replacing an input file")
+
+
 def add_parser(sub):
     parser = sub.add_parser("retarget", help="retarget a BVH clip onto a rigged skeleton",
                             description="Retarget motion capture (BVH) onto the skeleton of a rigged "
@@ -11,11 +22,7 @@ def add_parser(sub):
     parser.add_argument("input", help="a rigged USD file (kinskel rig)")
     parser.add_argument("motion", help="the BVH file")
     parser.add_argument("-o", "--output", required=True, help="the USD file to write")
-    parser.add_argument("--map", help='JSON {"TargetJoint": "SourceJoint", ...} instead of the automatic map')
-    parser.add_argument("--fps", type=float, help="frames per second instead of the file's")
-    parser.add_argument("--in-place", action="store_true", help="keep the root over the origin")
-    parser.add_argument("--report", help="write a JSON report (map used, unmapped joints, frames)")
-    parser.add_argument("--overwrite", action="store_true", help="allow replacing an input file")
+    add_options(parser)
     parser.set_defaults(run=run)
 
 
@@ -23,8 +30,8 @@ def run(args):
     from ..api import retarget_file
 
     report = retarget_file(args.input, args.motion, args.output, joint_map=args.map, fps=args.fps,
-                           in_place=args.in_place, report_path=args.report,
-                           overwrite=args.overwrite)
+                           in_place=args.in_place, foot_fix=not args.no_foot_fix,
+                           report_path=args.report, overwrite=args.overwrite)
     if not args.quiet:
         print(f"wrote {args.output}: {report['frames']} frames at {report['fps']:g} fps, "
               f"{len(report['map'])} joints mapped, {len(report['unmapped_target'])} target joints unmapped")

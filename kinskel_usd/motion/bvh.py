@@ -70,7 +70,11 @@ class Motion:
 
     @property
     def fps(self):
-        return 1.0 / self.frame_time
+        """Frames per second; a rate within 0.05 % of a whole number is that number (a
+        ``Frame Time`` of 0.008333 is 120 fps, not 120.005)."""
+        rate = 1.0 / self.frame_time
+        nearest = round(rate)
+        return float(nearest) if nearest and abs(rate - nearest) < 5e-4 * rate else rate
 
     def columns(self, joint):
         """The columns of ``values`` that hold a joint's channels."""

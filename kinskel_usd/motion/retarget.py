@@ -22,6 +22,7 @@ from scipy.spatial.transform import Rotation
 
 from ..errors import BadInputError
 from .bvh import world_transforms
+from .foot_contacts import legs_of, pin_feet
 from .joint_map import JointMap, automatic_joint_map
 
 #: A frame 0 this many times farther from frame 1 than frame 1 is from frame 2 is a
@@ -96,7 +97,7 @@ def synthetic_reference(world):
 
 
 def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_frame=0,
-             keep_reference=None, in_place=False, fps=None):
+             keep_reference=None, in_place=False, fps=None, foot_fix=True):
     """Retarget a BVH clip onto a skeleton.
 
     Parameters
@@ -117,6 +118,8 @@ def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_
         Keep the root over the origin (its horizontal motion removed).
     fps : float, optional
         Frame rate instead of the clip's.
+    foot_fix : bool
+        Pin feet in contact with the floor (see :mod:`kinskel_usd.motion.foot_contacts`).
 
     Returns
     -------
@@ -187,6 +190,13 @@ def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_
             world[:, k, :3, 3] = world[:, parent, :3, :3] @ bind_local[k, :3, 3] + world[:, parent, :3, 3]
         else:
             world[:, k, :3, 3] = root_path
+    feet = {}
+    if foot_fix:
+        legs = legs_of(target_names, skeleton.parents)
+        body_height = float(np.ptp(skeleton.positions @ up)) or 1.0
+        world, pinned = pin_feet(world, skeleton.parents, legs, up=up, fps=float(fps or motion.fps),
+                                 height=body_height)
+        feet = {target_names[ankle]: info for ankle, info in pinned.items()}
     local = world.copy()
     for k in range(count):
         parent = skeleton.parents[k]
@@ -197,7 +207,7 @@ def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_
         "reference_frame": int(reference_frame), "reference_dropped": bool(drop and reference_frame == 0),
         "source_frames_used": [int(frames[0]), int(frames[-1]) + 1],
         "source_up": source_up.tolist(), "hip_height_ratio": scale,
-        "fps": float(fps or motion.fps), **mapping.as_dict(),
+        "fps": float(fps or motion.fps), "foot_contacts": feet, **mapping.as_dict(),
     }
     return Retargeted(local, world, float(fps or motion.fps), frames, mapping, report)
 

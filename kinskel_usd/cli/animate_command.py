@@ -1,0 +1,31 @@
+"""``kinskel animate BODY.usd MOTION.bvh -o OUT.usda``: rig and retarget in one go."""
+from __future__ import annotations
+
+from .retarget_command import add_options
+
+
+def add_parser(sub):
+    parser = sub.add_parser("animate", help="rig a body and retarget a BVH clip onto it, in one go",
+                            description="kinskel rig followed by kinskel retarget, without the "
+                            "intermediate file.")
+    parser.add_argument("input", help="the USD file holding the mesh and its markers")
+    parser.add_argument("motion", help="the BVH file")
+    parser.add_argument("-o", "--output", required=True, help="the USD file to write")
+    parser.add_argument("--markers", help="JSON markers in world space, instead of the stage's")
+    parser.add_argument("--mesh", help="prim path of the body mesh")
+    add_options(parser)
+    parser.set_defaults(run=run)
+
+
+def run(args):
+    from ..api import animate_file
+
+    report = animate_file(args.input, args.motion, args.output, markers=args.markers,
+                          mesh=args.mesh, joint_map=args.map, fps=args.fps, in_place=args.in_place,
+                          foot_fix=not args.no_foot_fix, report_path=args.report,
+                          overwrite=args.overwrite)
+    if not args.quiet:
+        moved = report["retarget"]
+        print(f"wrote {args.output}: {len(report['rig']['joints'])} joints, {moved['frames']} "
+              f"frames at {moved['fps']:g} fps")
+    return 0
