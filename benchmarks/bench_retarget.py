@@ -1,6 +1,7 @@
 """Benchmark of `kinskel retarget` (prints figures).
 
     python benchmarks/bench_retarget.py [--runs 3]
+    python benchmarks/bench_retarget.py --quality
 
 Median time of parse + retarget + write (in process) for the 2,752-frame CMU jump onto a
 skeleton rigged from the 13k MakeHuman body (target <= 1.5 s), and for a 10,000-frame clip
@@ -37,6 +38,7 @@ def long_clip(folder, frames):
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--quality", action="store_true", help="print quality figures instead")
     args = parser.parse_args()
     folder = Path(tempfile.mkdtemp(prefix="kinskel-bench-"))
     asset, _ = import_makehuman_asset(folder)
@@ -59,5 +61,58 @@ def main():
         print(f"  same, written as .usda: {time.perf_counter() - started:.3f} s")
 
 
-if __name__ == "__main__":
+if __name__ == "__main__" and "--quality" not in sys.argv:
     main()
+
+
+def quality():
+    """Per clip: limb bone direction error, foot skate and floor figures."""
+    import numpy as np
+
+    from kinskel_usd.motion.bvh import world_transforms
+    from kinskel_usd.motion.foot_contacts import skate_ratio
+    from kinskel_usd.motion.retarget import _rotation_between, retarget
+    from kinskel_usd.usd.read import find_skeleton, read_skeleton
+    from pxr import Usd
+
+    folder = Path(tempfile.mkdtemp(prefix="kinskel-bench-"))
+    asset, _ = import_makehuman_asset(folder)
+    kinskel_usd.rig_file(asset, folder / "rigged.usda")
+    stage = Usd.Stage.Open(str(folder / "rigged.usda"))
+    skeleton = read_skeleton(find_skeleton(stage))
+    names = list(skeleton.names)
+    up = np.array([0, 1.0, 0])
+    height = np.ptp(skeleton.positions @ up)
+    limbs = [(f"{s}{a}", f"{s}{b}") for s in ("Left", "Right")
+             for a, b in (("UpLeg", "Leg"), ("Leg", "Foot"), ("Arm", "ForeArm"), ("ForeArm", "Hand"))]
+    print("quality onto the skeleton rigged from mh_base_neutral:")
+    for clip in ("cmu_cgspeed/02_01_walk.bvh", "cmu_cgspeed/05_06_modern_dance.bvh",
+                 "cmu_cgspeed/01_01_forward_jumps.bvh", "cmu_3dsmax/131_01_start_walk_stop.bvh",
+                 "makehuman/walk1.bvh"):
+        motion = read_bvh(DATA / "motion" / clip)
+        moved = retarget(motion, skeleton)
+        source = world_transforms(motion)[moved.source_frames]
+        source_up = np.array(moved.report["source_up"])
+        change = _rotation_between(source_up, up)
+        index = {n: i for i, n in enumerate(motion.names)}
+        angles = []
+        for a, b in limbs:
+            ours = moved.world[:, names.index(b), :3, 3] - moved.world[:, names.index(a), :3, 3]
+            m_a, m_b = index[moved.joint_map.pairs[a]], index[moved.joint_map.pairs[b]]
+            theirs = (source[:, m_b, :3, 3] - source[:, m_a, :3, 3]) @ change.T
+            cos = np.einsum("ij,ij->i", ours, theirs) / (np.linalg.norm(ours, axis=1) * np.linalg.norm(theirs, axis=1))
+            angles.append(np.degrees(np.arccos(np.clip(cos, -1, 1))))
+        angles = np.concatenate(angles)
+        source_height = np.ptp(source[0, :, :3, 3] @ source_up)
+        skates = []
+        for side in ("Left", "Right"):
+            ours = moved.world[:, names.index(f"{side}Foot"), :3, 3]
+            theirs = source[:, index[moved.joint_map.pairs[f"{side}Foot"]], :3, 3]
+            skates.append((skate_ratio(theirs, source_up, motion.fps, source_height),
+                           skate_ratio(ours, up, motion.fps, height)))
+        print(f"  {clip:40s} limbs {angles.mean():.2f} deg mean, {np.percentile(angles, 95):.2f} p95; "
+              "skate source/ours " + ", ".join(f"{s:.3f}/{o:.3f}" for s, o in skates))
+
+
+if __name__ == "__main__" and "--quality" in sys.argv:
+    quality()
