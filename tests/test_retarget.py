@@ -187,3 +187,23 @@ def test_fps_override_and_joint_map_file(rigged, tmp_path):
     assert report["map"] == {"Hips": "Hips", "LeftLeg": "LeftLeg"} and report["fps"] == 60
     assert "RightLeg" in report["unmapped_target"]
     assert Usd.Stage.Open(str(tmp_path / "out.usda")).GetTimeCodesPerSecond() == 60
+
+
+def test_spine_and_neck_follow_the_source_chains(retargeted):
+    """Chains of other joint counts (CMU's LowerBack, Spine, Spine1 onto Spine, Spine1; the
+    MakeHuman BVH's Spine1-3): the target's spine and neck bend as the source's. Measured
+    on the chord from the pelvis to the neck and from the chest to the head: 0.1-4.1 degrees
+    on the walks, up to 10 on the dance (its lower back bends where the target has no joint);
+    without following the chains the MakeHuman walk was 12 degrees off."""
+    clip, _, output, report = retargeted
+    stage, names, world = _joint_world(output)
+    motion = read_bvh(MOTION / clip)
+    source = world_transforms(motion)[report["source_frames_used"][0]:report["source_frames_used"][1]]
+    change = _rotation_between(np.array(report["source_up"]), np.array([0, 1.0, 0]))
+    index = {n: i for i, n in enumerate(motion.names)}
+    for a, b in (("Hips", "Neck"), ("Spine1", "Head")):
+        ours = world[:, names.index(b), :3, 3] - world[:, names.index(a), :3, 3]
+        theirs = (source[:, index[report["map"][b]], :3, 3] - source[:, index[report["map"][a]], :3, 3]) @ change.T
+        cos = np.einsum("ij,ij->i", ours, theirs) / (np.linalg.norm(ours, axis=1) * np.linalg.norm(theirs, axis=1))
+        bound = 5.0 if "walk" in clip else 11.0
+        assert np.degrees(np.arccos(np.clip(cos, -1, 1))).mean() <= bound, (a, b)

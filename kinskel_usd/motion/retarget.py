@@ -10,7 +10,9 @@ t = target (our skeleton), "ref" = a pose in which both hold the same posture.
    reference frame, so that an A-pose target and a T-pose source are never paired directly.
 3. Rotations transfer in world space: ``G_t[k](t) = C G_s[m](t) G_s_ref[m]^-1 C^-1 G_t_ref[k]``
    with C the change of up axis; unmapped target joints follow their parents.
-4. The root moves by ``p_t(t) = C h (p_s(t) - p_s_ref) + p_t_ref``, h the ratio of hip
+4. Spine and neck chains of other joint counts: each target bone of the chain takes the
+   direction of the source chain between the same fractions of its length.
+5. The root moves by ``p_t(t) = C h (p_s(t) - p_s_ref) + p_t_ref``, h the ratio of hip
    heights above the floor (which also carries the change of units).
 """
 from __future__ import annotations
@@ -20,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from .. import naming
 from ..errors import BadInputError
 from .bvh import world_transforms
 from .foot_contacts import legs_of, pin_feet
@@ -178,6 +181,8 @@ def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_
     bind_local = skeleton.local_transforms()
     count = len(target_names)
     world = np.tile(np.eye(4), (len(frames), count, 1, 1))
+    chains = _chain_directions(motion, skeleton, mapped, source_world[frames], reference, target_ref,
+                               change)
     for k in _order(skeleton.parents):
         parent = skeleton.parents[k]
         if k in mapped:
@@ -186,6 +191,11 @@ def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_
             world[:, k, :3, :3] = delta @ target_ref[k, :3, :3]
         else:
             world[:, k, :3, :3] = world[:, parent, :3, :3] @ _ref_local(target_ref, skeleton.parents, k)
+        if k in chains:  # a spine or neck bone: along the source chain at the same length
+            child, wanted = chains[k]
+            current = np.einsum("fij,j->fi", world[:, k, :3, :3], bind_local[child, :3, 3])
+            swing = _rotations_between(current / np.linalg.norm(current, axis=1)[:, None], wanted)
+            world[:, k, :3, :3] = swing @ world[:, k, :3, :3]
         if parent >= 0:
             world[:, k, :3, 3] = world[:, parent, :3, :3] @ bind_local[k, :3, 3] + world[:, parent, :3, 3]
         else:
@@ -210,6 +220,92 @@ def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_
         "fps": float(fps or motion.fps), "foot_contacts": feet, **mapping.as_dict(),
     }
     return Retargeted(local, world, float(fps or motion.fps), frames, mapping, report)
+
+
+def _chain_directions(motion, skeleton, mapped, source, reference, target_ref, change):
+    """For the bones of the target's spine and neck chains: the direction, per frame, of the
+    source chain between the same fractions of its length (chains of different joint
+    counts). Returns ``{joint: (child, (f, 3) unit directions)}``."""
+    from .joint_map import body_sides, limb_roles
+
+    out = {}
+    target_sides = [naming.side(n) for n in skeleton.names]
+    target_roles = limb_roles(skeleton.names, skeleton.parents, target_sides, skeleton.positions)
+    source_sides, _ = body_sides(motion.names, motion.parents, reference[:, :3, 3])
+    source_roles = limb_roles(motion.names, motion.parents, source_sides, reference[:, :3, 3])
+    for role in ("spine", "neck"):
+        target_chain = _chain(target_roles, skeleton.parents, role)
+        source_chain = _chain(source_roles, motion.parents, role)
+        if not target_chain or not source_chain or any(k not in mapped for k in target_chain):
+            continue
+        target_points = _with_ends(target_chain, skeleton.parents, target_roles)
+        source_points = _with_ends(source_chain, motion.parents, source_roles)
+        if target_points is None or source_points is None:
+            continue
+        target_at = _arc_fractions(target_ref[target_points, :3, 3])
+        source_at = _arc_fractions(reference[source_points, :3, 3])
+        if target_at is None or source_at is None:
+            continue
+        track = source[:, source_points][:, :, :3, 3] @ change.T
+        for i, k in enumerate(target_chain):
+            child = target_points[i + 2]
+            a = _along(track, source_at, target_at[i + 1])
+            b = _along(track, source_at, target_at[i + 2])
+            step = b - a
+            length = np.linalg.norm(step, axis=1)
+            if (length <= 0).any():
+                continue
+            out[k] = (child, step / length[:, None])
+    return out
+
+
+def _chain(roles, parents, role):
+    """The joints of one chain of ``role``, root first (the longest run down the tree)."""
+    joints = [j for j, r in enumerate(roles) if r == role]
+    if not joints:
+        return []
+    first = [j for j in joints if parents[j] < 0 or roles[parents[j]] != role]
+    if len(first) != 1:
+        return []
+    chain = [first[0]]
+    while True:
+        below = [c for c in range(len(parents)) if parents[c] == chain[-1] and roles[c] == role]
+        if len(below) != 1:
+            break
+        chain.append(below[0])
+    return chain
+
+
+def _with_ends(chain, parents, roles):
+    """The chain with its start (the first joint's parent) and its end (the child of the
+    last joint that continues the body: neck after spine, head after neck)."""
+    start = parents[chain[0]]
+    following = {"spine": "neck", "neck": "head"}[roles[chain[0]]]
+    ends = [c for c in range(len(parents)) if parents[c] == chain[-1] and roles[c] == following]
+    if start < 0 or not ends:
+        return None
+    return [start] + chain + [ends[0]]
+
+
+def _arc_fractions(points):
+    steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    total = steps.sum()
+    return None if total <= 0 else np.concatenate([[0.0], np.cumsum(steps) / total])
+
+
+def _along(track, fractions, at):
+    """Points ``(f, 3)`` at fraction ``at`` of the polyline ``track`` (f, n, 3)."""
+    at = float(np.clip(at, 0.0, 1.0))
+    i = int(np.clip(np.searchsorted(fractions, at, side="right") - 1, 0, len(fractions) - 2))
+    span = fractions[i + 1] - fractions[i]
+    t = 0.0 if span <= 0 else (at - fractions[i]) / span
+    return track[:, i] + t * (track[:, i + 1] - track[:, i])
+
+
+def _rotations_between(a, b):
+    from .foot_contacts import _rotations_between as between
+
+    return between(a, b)
 
 
 def _order(parents):
