@@ -3,8 +3,9 @@
 The automatic map reads names in every common convention (see :mod:`kinskel_usd.naming`)
 and confirms them by topology and geometry:
 
-- an exact match of normalised names wins (CMU onto a CMU-named skeleton), except along
-  spine and neck chains, whose numbered names mean different things in different rigs;
+- an exact match of normalised names wins (CMU onto a CMU-named skeleton) where both
+  joints play the same role, except along spine and neck chains, whose numbered names mean
+  different things in different rigs;
 - otherwise joints are matched by role along each limb chain (clavicle, upper arm, forearm,
   hand; thigh, shin, foot, toe), where the chain order settles what a name alone cannot: in
   3ds Max-style files ``LeftShoulder`` follows ``LeftCollar`` and is the upper arm, in CMU
@@ -173,7 +174,8 @@ def automatic_joint_map(source_names, source_parents, source_positions, target_n
     for k, name in enumerate(target_names):
         i = normalised.get(naming.normalise(name))
         chain = target_roles[k] in ("spine", "neck")  # "Spine1" is the chest in CMU, the loin in MakeHuman
-        if i is not None and not chain and source_sides[i] == target_sides[k]:
+        agree = i is not None and source_roles[i] == target_roles[k]  # SMPL's left_foot is a toe
+        if agree and not chain and source_sides[i] == target_sides[k]:
             pairs[name] = source_names[i]
             used.add(i)
 
