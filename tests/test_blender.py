@@ -68,6 +68,19 @@ def posed(tmp_path_factory):
     return folder / "posed.usda"
 
 
+@pytest.fixture(scope="module")
+def walking(posed):
+    folder = posed.parent
+    from realdata import DATA
+
+    clip = DATA / "motion/makehuman/walk1.bvh"
+    if not clip.is_file():
+        pytest.skip(f"real data not found at {clip}")
+    assert main(["--quiet", "retarget", str(folder / "rigged.usda"), str(clip), "-o",
+                 str(folder / "walking.usda")]) == 0
+    return folder / "walking.usda"
+
+
 def _usdskel_points(path, time):
     stage = Usd.Stage.Open(str(path))
     cache = UsdSkel.Cache()
@@ -102,4 +115,18 @@ def test_blender_sees_the_same_armature_weights_and_pose(blender, posed, tmp_pat
     assert influencing <= set(body["groups"])
     blender_points = np.array(body["points"]) / meters  # Blender works in metres
     height = np.ptp(theirs[:, 1])
+    assert np.abs(blender_points - theirs @ Y_UP_TO_Z_UP.T).max() <= 1e-4 * height
+
+
+def test_blender_plays_the_retargeted_motion_as_usdskel_does(blender, walking, tmp_path):
+    out = tmp_path / "walking.json"
+    done = subprocess.run([str(blender), str(DUMP), str(walking), str(out), "7"], capture_output=True,
+                          text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    objects = json.loads(out.read_text())["objects"]
+    armature = next(o for o in objects.values() if o["type"] == "ARMATURE")
+    assert armature["action"]  # the SkelAnimation became an action
+    theirs, _, _, meters = _usdskel_points(walking, 7)
+    height = np.ptp(theirs[:, 1])
+    blender_points = np.array(objects["Body"]["points"]) / meters
     assert np.abs(blender_points - theirs @ Y_UP_TO_Z_UP.T).max() <= 1e-4 * height

@@ -162,6 +162,18 @@ def test_self_retarget_reproduces_the_source():
     assert np.abs(moved.world[:, :, :3, 3] - source).max() <= 1e-4 * height
 
 
+def test_retarget_never_modifies_its_inputs(rigged, tmp_path):
+    import hashlib
+
+    folder, rig = rigged
+    clip = MOTION / "makehuman/walk1.bvh"
+    before = [hashlib.sha256(p.read_bytes()).hexdigest() for p in (rig, clip)]
+    kinskel_usd.retarget_file(rig, clip, tmp_path / "w.usda")
+    assert [hashlib.sha256(p.read_bytes()).hexdigest() for p in (rig, clip)] == before
+    with pytest.raises(kinskel_usd.BadInputError, match="output is the input"):
+        kinskel_usd.retarget_file(rig, clip, rig)
+
+
 def test_in_place_keeps_the_root_over_its_start(rigged, tmp_path):
     folder, rig = rigged
     kinskel_usd.retarget_file(rig, MOTION / "cmu_cgspeed/02_01_walk.bvh", tmp_path / "walk.usda",
