@@ -71,7 +71,8 @@ def quality():
 
     from kinskel_usd.motion.bvh import world_transforms
     from kinskel_usd.motion.foot_contacts import skate_ratio
-    from kinskel_usd.motion.retarget import _rotation_between, retarget
+    from kinskel_usd.motion.retarget import retarget
+    from motion_figures import segment_angles
     from kinskel_usd.usd.read import find_skeleton, read_skeleton
     from pxr import Usd
 
@@ -93,16 +94,9 @@ def quality():
         moved = retarget(motion, skeleton)
         source = world_transforms(motion)[moved.source_frames]
         source_up = np.array(moved.report["source_up"])
-        change = _rotation_between(source_up, up)
         index = {n: i for i, n in enumerate(motion.names)}
-        angles = []
-        for a, b in limbs:
-            ours = moved.world[:, names.index(b), :3, 3] - moved.world[:, names.index(a), :3, 3]
-            m_a, m_b = index[moved.joint_map.pairs[a]], index[moved.joint_map.pairs[b]]
-            theirs = (source[:, m_b, :3, 3] - source[:, m_a, :3, 3]) @ change.T
-            cos = np.einsum("ij,ij->i", ours, theirs) / (np.linalg.norm(ours, axis=1) * np.linalg.norm(theirs, axis=1))
-            angles.append(np.degrees(np.arccos(np.clip(cos, -1, 1))))
-        angles = np.concatenate(angles)
+        angles = segment_angles(moved.world, names, source, motion.names, moved.joint_map.pairs,
+                                source_up, limbs)
         source_height = np.ptp(source[0, :, :3, 3] @ source_up)
         skates = []
         for side in ("Left", "Right"):

@@ -101,12 +101,17 @@ def _usdskel_points(path, time):
     return np.array(points, dtype=np.float64), joints, influencing, meters
 
 
-def test_blender_sees_the_same_armature_weights_and_pose(blender, posed, tmp_path):
-    out = tmp_path / "blender.json"
-    done = subprocess.run([str(blender), str(DUMP), str(posed), str(out), "1"], capture_output=True,
-                          text=True, timeout=600)
+def _blender_objects(blender, path, frame, folder):
+    """What Blender made of a USD file, at a frame (see blender_dump.py)."""
+    out = folder / "blender.json"
+    done = subprocess.run([str(blender), str(DUMP), str(path), str(out), str(frame)],
+                          capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-2000:]
-    objects = json.loads(out.read_text())["objects"]
+    return json.loads(out.read_text())["objects"]
+
+
+def test_blender_sees_the_same_armature_weights_and_pose(blender, posed, tmp_path):
+    objects = _blender_objects(blender, posed, 1, tmp_path)
     theirs, joints, influencing, meters = _usdskel_points(posed, 1)
     armature = next(o for o in objects.values() if o["type"] == "ARMATURE")
     assert sorted(armature["bones"]) == sorted(joints)
@@ -119,11 +124,7 @@ def test_blender_sees_the_same_armature_weights_and_pose(blender, posed, tmp_pat
 
 
 def test_blender_plays_the_retargeted_motion_as_usdskel_does(blender, walking, tmp_path):
-    out = tmp_path / "walking.json"
-    done = subprocess.run([str(blender), str(DUMP), str(walking), str(out), "7"], capture_output=True,
-                          text=True, timeout=600)
-    assert done.returncode == 0, done.stderr[-2000:]
-    objects = json.loads(out.read_text())["objects"]
+    objects = _blender_objects(blender, walking, 7, tmp_path)
     armature = next(o for o in objects.values() if o["type"] == "ARMATURE")
     assert armature["action"]  # the SkelAnimation became an action
     theirs, _, _, meters = _usdskel_points(walking, 7)

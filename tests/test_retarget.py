@@ -9,7 +9,8 @@ import kinskel_usd
 from kinskel_usd.model import Skeleton
 from kinskel_usd.motion.bvh import read_bvh, world_transforms
 from kinskel_usd.motion.joint_map import automatic_joint_map
-from kinskel_usd.motion.retarget import _rotation_between, retarget, up_axis_of
+from kinskel_usd.motion.retarget import retarget, up_axis_of
+from motion_figures import segment_angles
 from kinskel_usd.usd.convert import matrix_from_usd
 from realdata import DATA, import_makehuman_asset, need_data
 from usdcheck import assert_valid_usdskel
@@ -74,17 +75,8 @@ def test_limb_bones_follow_the_mapped_source_segments(retargeted):
     stage, names, world = _joint_world(output)
     motion = read_bvh(MOTION / clip)
     source = world_transforms(motion)[report["source_frames_used"][0]:report["source_frames_used"][1]]
-    change = _rotation_between(np.array(report["source_up"]), np.array([0, 1.0, 0]))
-    index = {n: i for i, n in enumerate(motion.names)}
-    angles = []
-    for a, b in LIMBS:
-        target = world[:, names.index(b), :3, 3] - world[:, names.index(a), :3, 3]
-        m_a, m_b = index[report["map"][a]], index[report["map"][b]]
-        segment = (source[:, m_b, :3, 3] - source[:, m_a, :3, 3]) @ change.T
-        cos = np.einsum("ij,ij->i", target, segment) / (
-            np.linalg.norm(target, axis=1) * np.linalg.norm(segment, axis=1))
-        angles.append(np.degrees(np.arccos(np.clip(cos, -1, 1))))
-    angles = np.concatenate(angles)
+    angles = segment_angles(world, names, source, motion.names, report["map"], report["source_up"],
+                            LIMBS)
     assert angles.mean() <= 2.0 and np.percentile(angles, 95) <= 6.0, (angles.mean(), np.percentile(angles, 95))
 
 
@@ -211,11 +203,8 @@ def test_spine_and_neck_follow_the_source_chains(retargeted):
     stage, names, world = _joint_world(output)
     motion = read_bvh(MOTION / clip)
     source = world_transforms(motion)[report["source_frames_used"][0]:report["source_frames_used"][1]]
-    change = _rotation_between(np.array(report["source_up"]), np.array([0, 1.0, 0]))
-    index = {n: i for i, n in enumerate(motion.names)}
     for a, b in (("Hips", "Neck"), ("Spine1", "Head")):
-        ours = world[:, names.index(b), :3, 3] - world[:, names.index(a), :3, 3]
-        theirs = (source[:, index[report["map"][b]], :3, 3] - source[:, index[report["map"][a]], :3, 3]) @ change.T
-        cos = np.einsum("ij,ij->i", ours, theirs) / (np.linalg.norm(ours, axis=1) * np.linalg.norm(theirs, axis=1))
+        angles = segment_angles(world, names, source, motion.names, report["map"],
+                                report["source_up"], [(a, b)])
         bound = 5.0 if "walk" in clip else 11.0
-        assert np.degrees(np.arccos(np.clip(cos, -1, 1))).mean() <= bound, (a, b)
+        assert angles.mean() <= bound, (a, b)

@@ -7,8 +7,9 @@ import pytest
 from kinskel_usd.model import Markers, PolygonMesh
 from kinskel_usd.motion.bvh import read_bvh, world_transforms
 from kinskel_usd.motion.foot_contacts import skate_ratio
-from kinskel_usd.motion.retarget import _rotation_between, retarget
+from kinskel_usd.motion.retarget import retarget
 from kinskel_usd.rigging import rig_mesh
+from motion_figures import segment_angles
 from realdata import DATA, body, clicked_markers
 
 BODIES = ["mh_base_neutral", "mh_male_young_average", "mh_female_young_average",
@@ -37,16 +38,9 @@ def test_limbs_feet_and_floor(skeleton, clip):
     moved = retarget(motion, skeleton)
     source = world_transforms(motion)[moved.source_frames]
     source_up = np.array(moved.report["source_up"])
-    change = _rotation_between(source_up, np.array([0, 1.0, 0]))
     names, index = list(skeleton.names), {n: i for i, n in enumerate(motion.names)}
-    angles = []
-    for a, b in LIMBS:
-        ours = moved.world[:, names.index(b), :3, 3] - moved.world[:, names.index(a), :3, 3]
-        pair = moved.joint_map.pairs
-        theirs = (source[:, index[pair[b]], :3, 3] - source[:, index[pair[a]], :3, 3]) @ change.T
-        cos = np.einsum("ij,ij->i", ours, theirs) / (np.linalg.norm(ours, axis=1) * np.linalg.norm(theirs, axis=1))
-        angles.append(np.degrees(np.arccos(np.clip(cos, -1, 1))))
-    angles = np.concatenate(angles)
+    angles = segment_angles(moved.world, names, source, motion.names, moved.joint_map.pairs,
+                            source_up, LIMBS)
     assert angles.mean() <= 2.0 and np.percentile(angles, 95) <= 6.0
     height = np.ptp(skeleton.positions[:, 1])
     source_height = np.ptp(source[0, :, :3, 3] @ source_up)

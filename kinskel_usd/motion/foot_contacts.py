@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import naming
+from .pose import rotations_between
 
 #: Near the floor: within this fraction of the body's height.
 CONTACT_HEIGHT = 0.03
@@ -98,19 +99,6 @@ def _blend(count, spans):
     return weight
 
 
-def _rotations_between(a, b):
-    """Rotations ``(f, 3, 3)`` taking unit vectors a onto b, frame by frame (Rodrigues)."""
-    axis = np.cross(a, b)
-    sine = np.linalg.norm(axis, axis=1)
-    cosine = np.einsum("ij,ij->i", a, b)
-    axis = axis / np.where(sine > 1e-12, sine, 1.0)[:, None]
-    k = np.zeros((len(a), 3, 3))
-    k[:, 0, 1], k[:, 0, 2], k[:, 1, 2] = -axis[:, 2], axis[:, 1], -axis[:, 0]
-    k[:, 1, 0], k[:, 2, 0], k[:, 2, 1] = axis[:, 2], -axis[:, 1], axis[:, 0]
-    angle = np.arctan2(sine, cosine)[:, None, None]
-    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * (k @ k)
-
-
 def _subtree(parents, joint):
     inside = np.zeros(len(parents), dtype=bool)
     inside[joint] = True
@@ -182,7 +170,7 @@ def _two_bone_ik(world, parents, leg, target):
     new_ankle = hip + towards * distance[:, None]
 
     def turn(joint, pivot, before, after):
-        rotation = _rotations_between(before / np.linalg.norm(before, axis=1)[:, None],
+        rotation = rotations_between(before / np.linalg.norm(before, axis=1)[:, None],
                                       after / np.linalg.norm(after, axis=1)[:, None])
         moved = _subtree(parents, joint)
         for j in np.flatnonzero(moved):

@@ -49,3 +49,16 @@ def turned_pose(skeleton, turns):
         j = index[name]
         local[j, :3, :3] = local[j, :3, :3] @ axis_rotation(axis, degrees)
     return local, forward_kinematics(local, skeleton.parents)
+
+
+def rotations_between(a, b):
+    """Rotations ``(f, 3, 3)`` taking unit vectors a onto b, frame by frame (Rodrigues)."""
+    axis = np.cross(a, b)
+    sine = np.linalg.norm(axis, axis=1)
+    cosine = np.einsum("ij,ij->i", a, b)
+    axis = axis / np.where(sine > 1e-12, sine, 1.0)[:, None]
+    k = np.zeros((len(a), 3, 3))
+    k[:, 0, 1], k[:, 0, 2], k[:, 1, 2] = -axis[:, 2], axis[:, 1], -axis[:, 0]
+    k[:, 1, 0], k[:, 2, 0], k[:, 2, 1] = axis[:, 2], -axis[:, 1], axis[:, 0]
+    angle = np.arctan2(sine, cosine)[:, None, None]
+    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * (k @ k)

@@ -27,6 +27,7 @@ from ..errors import BadInputError
 from .bvh import world_transforms
 from .foot_contacts import legs_of, pin_feet
 from .joint_map import JointMap, automatic_joint_map
+from .pose import rotations_between
 
 #: A frame 0 this many times farther from frame 1 than frame 1 is from frame 2 is a
 #: synthetic reference pose (the CMU converters' T-pose), left out of the output.
@@ -194,7 +195,7 @@ def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_
         if k in chains:  # a spine or neck bone: along the source chain at the same length
             child, wanted = chains[k]
             current = np.einsum("fij,j->fi", world[:, k, :3, :3], bind_local[child, :3, 3])
-            swing = _rotations_between(current / np.linalg.norm(current, axis=1)[:, None], wanted)
+            swing = rotations_between(current / np.linalg.norm(current, axis=1)[:, None], wanted)
             world[:, k, :3, :3] = swing @ world[:, k, :3, :3]
         if parent >= 0:
             world[:, k, :3, 3] = world[:, parent, :3, :3] @ bind_local[k, :3, 3] + world[:, parent, :3, 3]
@@ -300,12 +301,6 @@ def _along(track, fractions, at):
     span = fractions[i + 1] - fractions[i]
     t = 0.0 if span <= 0 else (at - fractions[i]) / span
     return track[:, i] + t * (track[:, i + 1] - track[:, i])
-
-
-def _rotations_between(a, b):
-    from .foot_contacts import _rotations_between as between
-
-    return between(a, b)
 
 
 def _order(parents):
