@@ -78,8 +78,9 @@ def test_names_with_spaces_and_colons_and_several_roots():
 ])
 def test_broken_motion_gives_a_warning_and_the_readable_part(damage, warning):
     text, values = bvh_text("ZYX", frames=6)
-    with pytest.warns(UserWarning, match=warning):
+    with pytest.warns(UserWarning) as caught:
         motion = parse_bvh(damage(text))
+    assert any(warning in str(w.message) for w in caught), [str(w.message) for w in caught]
     assert np.isfinite(motion.values).all() and motion.frames in (5, 6)
     assert np.allclose(motion.values, values[:motion.frames])
 

@@ -17,8 +17,10 @@ from realdata import BODIES, CMU_PARENTS, LIMBS, MARKED, TRUNK, body, clicked_ma
 #: The glTF rigs' "leg_joint_*_5" (our ToeBase) sits 2.1-2.4 % of the height ahead of the
 #: ankle, mid-foot, while the front view ray hits the shoe's tip 11.8-12.4 % ahead; the
 #: MakeHuman toe joint sits 8 % ahead of the ankle, at the ball of the foot. No depth rule
-#: serves both conventions; on the glTF rigs the toe is held to a bar of its own below.
-TOE_CONVENTION_DIFFERS = ("cesium_man", "rigged_figure")
+#: serves both conventions. Cesium Man's toes still meet the limb bars (1.55 %); Rigged
+#: Figure's (130 vertices, 3.8 %) do not, and are held to a bar of their own below.
+GLTF_TOES = ("cesium_man", "rigged_figure")
+TOE_CONVENTION_DIFFERS = ("rigged_figure",)
 
 
 def _rig(points, face_counts, face_indices, markers, name):
@@ -64,7 +66,7 @@ def test_trunk_joints_are_within_four_percent(rigged):
     assert max(errors[n] for n in TRUNK) <= 4.0, {n: round(errors[n], 2) for n in TRUNK}
 
 
-@pytest.mark.parametrize("rigged", TOE_CONVENTION_DIFFERS, indirect=True)
+@pytest.mark.parametrize("rigged", GLTF_TOES, indirect=True)
 def test_toe_lies_between_ankle_and_toe_tip_on_gltf_rigs(rigged):
     name, points, truth, result, markers = rigged
     placed = dict(zip(result.marker_names, result.skeleton.positions))
