@@ -223,7 +223,7 @@ def pose_file(input_path, output_path, turns, *, skeleton=None, time=1.0, overwr
     from .motion.pose import turned_pose
     from .usd.output import check_output_path, save_layer
     from .usd.read import find_skeleton, open_stage, read_skeleton
-    from .usd.write import write_animation
+    from .usd.write import set_playback, write_animation
 
     check_output_path(output_path, inputs=[input_path], overwrite=overwrite)
     if not isinstance(turns, dict):
@@ -239,13 +239,7 @@ def pose_file(input_path, output_path, turns, *, skeleton=None, time=1.0, overwr
             raise BadInputError(f"joint {joint!r}: axis must be X, Y or Z, got {axis!r}")
     local, _ = turned_pose(rig, turns)
     path = write_animation(stage, prim, local[None], [float(time)], name="Pose")
-    stage.SetStartTimeCode(float(time))
-    stage.SetEndTimeCode(float(time))
-    layer = stage.GetRootLayer()
-    if not layer.HasTimeCodesPerSecond():
-        stage.SetTimeCodesPerSecond(24.0)
-    if not layer.HasFramesPerSecond():
-        stage.SetFramesPerSecond(24.0)
+    set_playback(stage, time, time)
     save_layer(stage.GetRootLayer(), output_path)
     return str(path)
 
@@ -281,7 +275,7 @@ def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleto
     from .motion.bvh import Motion, read_bvh
     from .motion.retarget import retarget as retarget_motion
     from .usd.read import find_skeleton, read_skeleton, up_vector
-    from .usd.write import write_animation
+    from .usd.write import set_playback, write_animation
 
     clip = motion if isinstance(motion, Motion) else read_bvh(motion, fps=fps)
     if isinstance(joint_map, (str, Path)):
@@ -298,10 +292,7 @@ def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleto
                             foot_fix=foot_fix)
     times = [float(t) for t in range(1, len(moved.local) + 1)]
     path = write_animation(stage, prim, moved.local, times, world=moved.world)
-    stage.SetStartTimeCode(times[0])
-    stage.SetEndTimeCode(times[-1])
-    stage.SetTimeCodesPerSecond(moved.fps)
-    stage.SetFramesPerSecond(moved.fps)
+    set_playback(stage, times[0], times[-1], moved.fps)
     report = dict(moved.report)
     report.update({"animation": str(path), "skeleton": str(prim.GetPath()),
                    "start_time_code": times[0], "end_time_code": times[-1],

@@ -250,3 +250,20 @@ def _reach_from_joints(stage, root, skel):
             points = transform_points(geom_bind, np.array(UsdGeom.Mesh(prim).GetPointsAttr().Get(), float))
             reach = max(reach, float(tree.query(points)[0].max()))
     return reach
+
+
+def set_playback(stage, start, end, fps=None):
+    """Author start/end time codes (and the rate) on the stage's edit target layer.
+
+    Stage metadata lives on layers; authoring it on the edit target (not always the root
+    layer) keeps a pipeline's rig or animation layer self-describing.
+    """
+    layer = stage.GetEditTarget().GetLayer()
+    layer.startTimeCode, layer.endTimeCode = float(start), float(end)
+    if fps is not None:
+        layer.timeCodesPerSecond = layer.framesPerSecond = float(fps)
+    else:
+        if not layer.HasTimeCodesPerSecond():
+            layer.timeCodesPerSecond = 24.0
+        if not layer.HasFramesPerSecond():
+            layer.framesPerSecond = 24.0
