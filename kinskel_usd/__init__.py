@@ -3,7 +3,7 @@
 Importing the package registers the ``KinskelJointMarkerAPI`` schema with usd-core;
 nothing else runs at import.
 """
-from .api import (RigResult, animate_file, import_mesh, pose_file, retarget, retarget_file, rig,
+from .api import (RigResult, animate_file, demo, import_mesh, pose_file, retarget, retarget_file, rig,
                   rig_file)
 from .errors import BadInputError, ContractionError, KinskelError
 from .model import Markers, PolygonMesh, Skeleton, SkinWeights
@@ -15,7 +15,7 @@ _register_schema()
 __version__ = "0.1.0"
 __all__ = [
     "rig", "rig_file", "import_mesh", "RigResult", "retarget", "retarget_file", "pose_file",
-    "animate_file",
+    "animate_file", "demo",
     "KinskelError", "BadInputError", "ContractionError",
     "Markers", "PolygonMesh", "Skeleton", "SkinWeights",
     "ContractionOptions", "RigOptions",

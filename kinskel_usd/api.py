@@ -340,3 +340,45 @@ def animate_file(input_path, motion_path, output_path, *, markers=None, mesh=Non
     if report_path:
         write_report(report, report_path)
     return report
+
+
+def demo(folder="kinskel_demo", *, motion=None):
+    """The main job on the built-in sample: the generated humanoid, rigged, skinned and
+    walking, as ``demo.usda`` and ``demo.usdz`` in ``folder``.
+
+    Parameters
+    ----------
+    folder : str or Path
+    motion : str or Path, optional
+        A BVH clip instead of the built-in walk cycle.
+
+    Returns
+    -------
+    dict
+        Paths written (``asset``, ``motion``, ``usda``, ``usdz``, ``report``) and the reports.
+    """
+    from .files import write_text
+    from .motion.bvh import format_bvh
+    from .motion.walk_cycle import walk_cycle
+    from .sample import write_sample
+
+    folder = Path(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise BadInputError(f"{folder}: cannot make the folder ({error.strerror})") from None
+    asset, joints_file = write_sample(folder)
+    if motion is None:
+        joints = {k: v for k, v in json.loads(joints_file.read_text()).items()}
+        motion = folder / "walk.bvh"
+        write_text(motion, format_bvh(walk_cycle(joints)))
+    usda, usdz = folder / "demo.usda", folder / "demo.usdz"
+    report = animate_file(asset, motion, usda, report_path=folder / "demo.json", overwrite=True)
+    from pxr import Usd
+
+    from .usd.output import save_layer
+
+    written = Usd.Stage.Open(str(usda))
+    save_layer(written.GetRootLayer(), usdz)
+    return {"asset": str(asset), "motion": str(motion), "usda": str(usda), "usdz": str(usdz),
+            "report": str(folder / "demo.json"), **report}

@@ -326,3 +326,31 @@ def world_transforms(motion, frames=None):
         if parent >= 0:
             world[:, j] = world[:, parent] @ local[:, j]
     return world
+
+
+def format_bvh(motion):
+    """BVH text for a :class:`Motion` (tabs, one frame per line, six decimals)."""
+    lines = ["HIERARCHY"]
+    children = {j: [c for c in range(len(motion.names)) if motion.parents[c] == j]
+                for j in range(len(motion.names))}
+
+    def joint(j, depth):
+        pad = "\t" * depth
+        keyword = "ROOT" if motion.parents[j] < 0 else "JOINT"
+        lines.append(f"{pad}{keyword} {motion.names[j]}")
+        lines.append(pad + "{")
+        lines.append(pad + "\tOFFSET " + " ".join(f"{x:.6f}" for x in motion.offsets[j]))
+        lines.append(pad + f"\tCHANNELS {len(motion.channels[j])} " + " ".join(motion.channels[j]))
+        for c in children[j]:
+            joint(c, depth + 1)
+        if j in motion.end_sites:
+            lines.extend([pad + "\tEnd Site", pad + "\t{",
+                          pad + "\t\tOFFSET " + " ".join(f"{x:.6f}" for x in motion.end_sites[j]),
+                          pad + "\t}"])
+        lines.append(pad + "}")
+
+    for root in np.flatnonzero(motion.parents < 0):
+        joint(int(root), 0)
+    lines += ["MOTION", f"Frames: {motion.frames}", f"Frame Time: {motion.frame_time:.6f}"]
+    lines += [" ".join(f"{v:.6f}" for v in row) for row in motion.values]
+    return "\n".join(lines) + "\n"

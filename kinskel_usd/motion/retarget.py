@@ -95,8 +95,8 @@ def synthetic_reference(world):
     """Whether frame 0 of a clip is a pose added before the capture (a jump to frame 1)."""
     if len(world) < 3:
         return False
-    first = np.linalg.norm(world[1, :, :3, 3] - world[0, :, :3, 3], axis=1).mean()
-    second = np.linalg.norm(world[2, :, :3, 3] - world[1, :, :3, 3], axis=1).mean()
+    first = np.linalg.norm(world[1, :, :3, 3] - world[0, :, :3, 3], axis=1).max()
+    second = np.linalg.norm(world[2, :, :3, 3] - world[1, :, :3, 3], axis=1).max()
     return bool(first > SYNTHETIC_REFERENCE_JUMP * max(second, 1e-12))
 
 
