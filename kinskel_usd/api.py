@@ -245,7 +245,7 @@ def pose_file(input_path, output_path, turns, *, skeleton=None, time=1.0, overwr
 
 
 def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleton=None,
-             reference_frame=0, foot_fix=True):
+             reference_frame=0, foot_fix=True, progress=None):
     """Retarget a BVH clip onto the skeleton of a rigged stage, as a SkelAnimation.
 
     Parameters
@@ -266,6 +266,7 @@ def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleto
         The source frame holding the reference posture.
     foot_fix : bool
         Pin feet in contact with the floor.
+    progress : callable(done, total, message), optional
 
     Returns
     -------
@@ -277,6 +278,8 @@ def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleto
     from .usd.read import find_skeleton, read_skeleton, up_vector
     from .usd.write import set_playback, write_animation
 
+    step = progress or (lambda done, total, message: None)
+    step(0, 3, "reading the clip")
     clip = motion if isinstance(motion, Motion) else read_bvh(motion, fps=fps)
     if isinstance(joint_map, (str, Path)):
         try:
@@ -287,11 +290,14 @@ def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleto
             raise BadInputError("joint map: expected {\"TargetJoint\": \"SourceJoint\", ...}")
     prim = find_skeleton(stage, skeleton)
     target = read_skeleton(prim)
+    step(1, 3, f"retargeting {clip.frames} frames")
     moved = retarget_motion(clip, target, up=up_vector(stage), joint_map=joint_map,
                             in_place=in_place, fps=fps, reference_frame=reference_frame,
                             foot_fix=foot_fix)
     times = [float(t) for t in range(1, len(moved.local) + 1)]
+    step(2, 3, f"writing {len(times)} frames")
     path = write_animation(stage, prim, moved.local, times, world=moved.world)
+    step(3, 3, "done")
     set_playback(stage, times[0], times[-1], moved.fps)
     report = dict(moved.report)
     report.update({"animation": str(path), "skeleton": str(prim.GetPath()),
@@ -301,7 +307,7 @@ def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleto
 
 
 def retarget_file(rigged_path, motion_path, output_path, *, joint_map=None, fps=None,
-                  in_place=False, foot_fix=True, report_path=None, overwrite=False):
+                  in_place=False, foot_fix=True, report_path=None, overwrite=False, progress=None):
     """Path form of :func:`retarget`: the rigged file and the clip in, a new file out."""
     from pxr import Usd
 
@@ -311,7 +317,7 @@ def retarget_file(rigged_path, motion_path, output_path, *, joint_map=None, fps=
     check_output_path(output_path, inputs=[rigged_path, motion_path], overwrite=overwrite)
     stage = Usd.Stage.Open(open_stage(rigged_path).Flatten())
     report = retarget(stage, motion_path, joint_map=joint_map, fps=fps, in_place=in_place,
-                      foot_fix=foot_fix)
+                      foot_fix=foot_fix, progress=progress)
     save_layer(stage.GetRootLayer(), output_path)
     report.update({"input": str(rigged_path), "motion": str(motion_path), "output": str(output_path)})
     if report_path:

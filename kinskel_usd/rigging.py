@@ -155,8 +155,12 @@ def rig_mesh(mesh, markers, *, up=(0.0, 1.0, 0.0), options=None, progress=None):
         frames = joint_frames(placement.positions, parents, order,
                               up=placement.axes.up, front=placement.axes.front)
         clock("frames")
+        if progress:
+            progress(0, 1, f"{options.weights} skin weights")
         vertex_indices, vertex_weights = _skin(surface, contraction, labels, frames, parents,
                                                options)
+        if progress:
+            progress(1, 1, f"{options.weights} skin weights")
         clock("weights")
 
     report.warnings = [str(w.message) for w in caught]

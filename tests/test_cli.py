@@ -131,3 +131,37 @@ def test_retarget_without_foot_fix(sample_asset, tmp_path):
                  "-o", str(tmp_path / "w.usda"), "--no-foot-fix", "--report",
                  str(tmp_path / "r.json")]) == 0
     assert json.loads((tmp_path / "r.json").read_text())["foot_contacts"] == {}
+
+
+def test_progress_bar_draws_on_a_terminal_only():
+    import io
+
+    from kinskel_usd.cli.progress import ProgressBar
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    shown, hidden = Terminal(), io.StringIO()
+    for stream in (shown, hidden):
+        bar = ProgressBar(stream=stream)
+        bar(2, 4, "contraction: area ratio 0.1")
+        bar.close()
+    assert "[############............] contraction: area ratio 0.1" in shown.getvalue()
+    assert hidden.getvalue() == ""
+    quiet = Terminal()
+    ProgressBar(stream=quiet, enabled=False)(1, 2, "x")
+    assert quiet.getvalue() == ""
+
+
+def test_import_and_pose_write_reports(sample_asset, tmp_path):
+    rigged = tmp_path / "rigged.usda"
+    assert main(["--quiet", "rig", str(sample_asset), "-o", str(rigged)]) == 0
+    assert main(["--quiet", "pose", str(rigged), "--joint", "LeftLeg", "--rotate", "X", "45",
+                 "-o", str(tmp_path / "p.usda"), "--report", str(tmp_path / "p.json")]) == 0
+    report = json.loads((tmp_path / "p.json").read_text())
+    assert report["turns"] == [{"joint": "LeftLeg", "axis": "X", "degrees": 45.0}]
+    (tmp_path / "cube.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n")
+    assert main(["--quiet", "import", str(tmp_path / "cube.obj"), "-o", str(tmp_path / "c.usda"),
+                 "--report", str(tmp_path / "c.json")]) == 0
+    assert json.loads((tmp_path / "c.json").read_text())["meshes"] == ["/cube/Body"]

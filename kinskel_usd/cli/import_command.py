@@ -15,14 +15,21 @@ def add_parser(sub):
     parser.add_argument("--meters-per-unit", type=float, default=0.01,
                         help="metres per mesh unit (default 0.01, centimetres)")
     parser.add_argument("--overwrite", action="store_true", help="allow replacing an input file")
+    parser.add_argument("--report", help="write a JSON report of what was written")
     parser.set_defaults(run=run)
 
 
 def run(args):
     from ..api import import_mesh
 
+    from ..api import write_report
+
     paths = import_mesh(args.mesh, args.output, markers=args.markers, up_axis=args.up_axis,
                         meters_per_unit=args.meters_per_unit, overwrite=args.overwrite)
+    if args.report:
+        write_report({"input": args.mesh, "output": args.output, "meshes": paths,
+                      "markers": args.markers, "up_axis": args.up_axis.upper(),
+                      "meters_per_unit": args.meters_per_unit}, args.report)
     if not args.quiet:
         print(f"wrote {args.output} ({', '.join(paths)})")
     return 0

@@ -14,6 +14,7 @@ def add_parser(sub):
                         required=True, help="joint-local axis X, Y or Z and an angle in degrees")
     parser.add_argument("--skeleton", help="prim path of the Skeleton (default: the only one)")
     parser.add_argument("--overwrite", action="store_true", help="allow replacing the input file")
+    parser.add_argument("--report", help="write a JSON report of what was written")
     parser.set_defaults(run=run)
 
 
@@ -30,8 +31,14 @@ def run(args):
             turns.append((joint, axis, float(degrees)))
         except ValueError:
             raise BadInputError(f"joint {joint!r}: {degrees!r} is not an angle in degrees") from None
+    from ..api import write_report
+
     path = pose_file(args.input, args.output, turns, skeleton=args.skeleton,
                      overwrite=args.overwrite)
+    if args.report:
+        write_report({"input": args.input, "output": args.output, "animation": path,
+                      "turns": [{"joint": j, "axis": a, "degrees": d} for j, a, d in turns]},
+                     args.report)
     if not args.quiet:
         print(f"wrote {args.output}: pose {path} at frame 1")
     return 0

@@ -23,11 +23,17 @@ def add_parser(sub):
 def run(args):
     from ..api import rig_file
     from ..options import RigOptions
+    from .progress import ProgressBar
 
-    result = rig_file(args.input, args.output, markers=args.markers, mesh=args.mesh,
-                      report_path=args.report, options=RigOptions(use_cache=not args.no_cache, weights=args.weights,
-                                         max_influences=args.max_influences),
-                      overwrite=args.overwrite)
+    progress = ProgressBar(enabled=not args.quiet)
+    try:
+        result = rig_file(args.input, args.output, markers=args.markers, mesh=args.mesh,
+                          report_path=args.report,
+                          options=RigOptions(use_cache=not args.no_cache, weights=args.weights,
+                                             max_influences=args.max_influences),
+                          overwrite=args.overwrite, progress=progress)
+    finally:
+        progress.close()
     if not args.quiet:
         contraction = result.report["contraction"]
         print(f"wrote {args.output}: {len(result.skeleton.names)} joints under "
