@@ -12,7 +12,7 @@ import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .errors import BadInputError
+from .errors import BadInputError, KinskelError
 from .files import write_text
 from .marker_files import read_markers_json
 from .mesh_files import read_mesh_file
@@ -386,5 +386,15 @@ def demo(folder="kinskel_demo", *, motion=None):
 
     written = Usd.Stage.Open(str(usda))
     save_layer(written.GetRootLayer(), usdz)
+    pictures = []
+    try:
+        from .pictures import preview_file
+
+        preview_file(usda, folder / "demo.png")
+        preview_file(usda, folder / "demo_walk.png", frames=8)
+        pictures = [str(folder / "demo.png"), str(folder / "demo_walk.png")]
+    except KinskelError as error:  # matplotlib missing: the pictures are an optional extra
+        warnings.warn(f"no pictures: {error}")
     return {"asset": str(asset), "motion": str(motion), "usda": str(usda), "usdz": str(usdz),
-            "report": str(folder / "demo.json"), **report}
+            "report": str(folder / "demo.json"), "pictures": pictures, **report}
+

@@ -38,7 +38,9 @@ def test_demo_writes_a_walking_character(tmp_path, capsys):
     assert main(["demo", "-o", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "demo.usda" in out and "usdview" in out and "Blender" in out
-    for name in ("demo.usda", "demo.usdz", "humanoid.usda", "walk.bvh", "demo.json"):
+    assert "pictures:" in out
+    for name in ("demo.usda", "demo.usdz", "humanoid.usda", "walk.bvh", "demo.json", "demo.png",
+                 "demo_walk.png"):
         assert (tmp_path / name).is_file(), name
     for name in ("demo.usda", "demo.usdz"):
         assert_valid_usdskel(tmp_path / name)
@@ -76,4 +78,5 @@ def test_readme_first_command_works_in_a_fresh_environment(tmp_path):
     folder = copy / "kinskel_demo"
     for name in ("demo.usda", "demo.usdz"):
         assert_valid_usdskel(folder / name)
+    assert (folder / "demo.png").stat().st_size > 10000
     assert sys.executable  # the checks above ran in this environment, the job in the new one

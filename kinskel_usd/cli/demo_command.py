@@ -21,6 +21,8 @@ def run(args):
         print(f"wrote {done['usda']} and {done['usdz']}: the humanoid ({len(done['rig']['joints'])} "
               f"joints) walking, {moved['frames']} frames at {moved['fps']:g} fps")
         print(f"  from {done['asset']} (mesh and markers) and {done['motion']}; report {done['report']}")
+        if done["pictures"]:
+            print(f"  pictures: {', '.join(done['pictures'])}")
         print(f"  open it: usdview {done['usda']} | Blender: File > Import > Universal Scene "
               f"Description (Armatures on) | Quick Look / AR: {done['usdz']}")
     return 0

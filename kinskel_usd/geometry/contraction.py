@@ -53,6 +53,7 @@ class Contraction:
     volume_ratio: float | None
     stop_reason: str
     history: list = field(default_factory=list)
+    iterates: tuple = ()
 
     @property
     def contracted(self):
@@ -74,7 +75,7 @@ def is_closed(triangles):
     return bool((edge_uses(triangles)[1] == 2).all())
 
 
-def contract(vertices, triangles, *, options=None, progress=None):
+def contract(vertices, triangles, *, options=None, progress=None, keep_iterates=False):
     """Contract a surface towards its curve skeleton.
 
     Parameters
@@ -85,6 +86,8 @@ def contract(vertices, triangles, *, options=None, progress=None):
     triangles : (t, 3) int64 ndarray
     options : ContractionOptions, optional
     progress : callable(done, total, message), optional
+    keep_iterates : bool
+        Keep every iteration's positions in ``Contraction.iterates`` (for pictures).
 
     Returns
     -------
@@ -122,7 +125,7 @@ def contract(vertices, triangles, *, options=None, progress=None):
     lonely = np.zeros(len(vertices), dtype=bool)
     lonely[np.setdiff1d(np.arange(len(vertices)), np.unique(triangles))] = True
 
-    history = []
+    history, iterates = [], []
     best = (np.inf, vertices, 0)
     current = vertices
     stop_reason = f"reached {options.max_iterations} iterations"
@@ -142,6 +145,8 @@ def contract(vertices, triangles, *, options=None, progress=None):
             stop_reason = f"non-finite solve at iteration {iteration}; kept the best iterate"
             break
         solved[lonely] = current[lonely]
+        if keep_iterates:
+            iterates.append(solved)
         rings = one_ring_areas(solved, triangles)
         area_ratio = rings.sum() / 3 / area0
         volume_ratio = abs(enclosed_volume(solved, triangles)) / volume0 if closed else None
@@ -172,5 +177,6 @@ def contract(vertices, triangles, *, options=None, progress=None):
         contraction_weight = min(contraction_weight * options.contraction_growth, max_weight)
     area_ratio, result, kept = best
     final = next(h for h in history if h["iteration"] == kept) if kept else {"volume_ratio": 1.0}
-    return Contraction(result, kept, float(area_ratio), final["volume_ratio"], stop_reason, history)
+    return Contraction(result, kept, float(area_ratio), final["volume_ratio"], stop_reason, history,
+                       tuple(iterates))
 
