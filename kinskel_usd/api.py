@@ -47,6 +47,31 @@ class RigResult:
         return self.report.get("joints", [])
 
 
+@dataclass
+class RetargetResult:
+    """What :func:`retarget` did.
+
+    Attributes
+    ----------
+    animation : str
+        Prim path of the SkelAnimation.
+    joint_map : dict
+        Target joint -> source joint, as used.
+    frames : int
+    fps : float
+    report : dict
+        The ``--report`` JSON: map, unmapped joints, foot contacts, frames, paths.
+    warnings : list of str
+    """
+
+    animation: str
+    joint_map: dict
+    frames: int
+    fps: float
+    report: dict = field(default_factory=dict)
+    warnings: list = field(default_factory=list)
+
+
 def rig(stage, *, markers=None, mesh=None, options=None, progress=None):
     """Build a skeleton inside the body mesh of a stage and bind the mesh to it.
 
@@ -270,8 +295,7 @@ def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleto
 
     Returns
     -------
-    dict
-        The report: joint map, unmapped joints, frames, frame rate, foot contacts, paths.
+    RetargetResult
     """
     from .motion.bvh import Motion, read_bvh
     from .motion.retarget import retarget as retarget_motion
@@ -303,7 +327,8 @@ def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleto
     report.update({"animation": str(path), "skeleton": str(prim.GetPath()),
                    "start_time_code": times[0], "end_time_code": times[-1],
                    "warnings": list(clip.warnings)})
-    return report
+    return RetargetResult(str(path), dict(moved.joint_map.pairs), len(times), moved.fps, report,
+                          list(clip.warnings))
 
 
 def retarget_file(rigged_path, motion_path, output_path, *, joint_map=None, fps=None,
@@ -317,7 +342,7 @@ def retarget_file(rigged_path, motion_path, output_path, *, joint_map=None, fps=
     check_output_path(output_path, inputs=[rigged_path, motion_path], overwrite=overwrite)
     stage = Usd.Stage.Open(open_stage(rigged_path).Flatten())
     report = retarget(stage, motion_path, joint_map=joint_map, fps=fps, in_place=in_place,
-                      foot_fix=foot_fix, progress=progress)
+                      foot_fix=foot_fix, progress=progress).report
     save_layer(stage.GetRootLayer(), output_path)
     report.update({"input": str(rigged_path), "motion": str(motion_path), "output": str(output_path)})
     if report_path:
@@ -339,7 +364,7 @@ def animate_file(input_path, motion_path, output_path, *, markers=None, mesh=Non
     stage = Usd.Stage.Open(open_stage(input_path).Flatten())
     rigged = rig(stage, markers=markers, mesh=mesh, options=options)
     moved = retarget(stage, motion_path, joint_map=joint_map, fps=fps, in_place=in_place,
-                     foot_fix=foot_fix, skeleton=rigged.skeleton_path)
+                     foot_fix=foot_fix, skeleton=rigged.skeleton_path).report
     save_layer(stage.GetRootLayer(), output_path)
     report = {"rig": rigged.report, "retarget": moved, "input": str(input_path),
               "motion": str(motion_path), "output": str(output_path)}

@@ -5,6 +5,7 @@ and :class:`~kinskel_usd.model.Markers`, calls :func:`rig_mesh`, and writes the 
 """
 from __future__ import annotations
 
+import logging
 import time
 import warnings
 from dataclasses import dataclass
@@ -26,6 +27,8 @@ from .geometry.skinning import rigid_weights
 from .geometry.surface import prepare_surface
 from .model import Markers, PolygonMesh, RigReport, Skeleton, SkinWeights
 from .options import RigOptions
+
+log = logging.getLogger(__name__)
 
 #: Fewest markers that make a skeleton (one bone).
 MIN_MARKERS = 2
@@ -85,6 +88,7 @@ class _Clock:
     def __call__(self, stage):
         now = time.perf_counter()
         self.timings[stage] = now - self._last
+        log.info("%s: %.3f s", stage, self.timings[stage])
         self._last = now
 
     def start(self):
@@ -131,6 +135,7 @@ def rig_mesh(mesh, markers, *, up=(0.0, 1.0, 0.0), options=None, progress=None):
 
         contraction, report.cache = _contraction(surface, options, progress)
         report.contraction = contraction.summary()
+        log.info("contraction (cache %s): %s", report.cache, report.contraction)
         if not contraction.contracted:
             warnings.warn(f"{mesh.name}: the mesh contracted only to area ratio "
                           f"{contraction.area_ratio:.3g} ({contraction.stop_reason}); joints in "

@@ -48,9 +48,10 @@ def test_rig_into_a_sublayer_then_retarget(tmp_path):
     from realdata import DATA, need_data
 
     need_data()
-    report = kinskel_usd.retarget(stage, DATA / "motion/makehuman/walk1.bvh")
-    assert rig_layer.GetPrimAtPath(report["animation"]) is not None
-    assert report["frames"] == 14
+    moved = kinskel_usd.retarget(stage, DATA / "motion/makehuman/walk1.bvh")
+    assert rig_layer.GetPrimAtPath(moved.animation) is not None
+    assert moved.frames == 14 and moved.fps == 24 and moved.joint_map["LeftLeg"] == "LoLeg_L"
+    assert moved.report["foot_contacts"] and moved.warnings == []
     assert rig_layer.timeCodesPerSecond == 24 and rig_layer.endTimeCode == 14
 
 

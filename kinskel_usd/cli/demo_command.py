@@ -9,6 +9,7 @@ def add_parser(sub):
                             "DIR/demo.usda and DIR/demo.usdz.")
     parser.add_argument("-o", "--output", default="kinskel_demo", help="folder (default: kinskel_demo)")
     parser.add_argument("--motion", help="a BVH clip instead of the built-in walk")
+    parser.add_argument("--report", help="also write the report (always in DIR/demo.json) here")
     parser.set_defaults(run=run)
 
 
@@ -16,6 +17,10 @@ def run(args):
     from ..api import demo
 
     done = demo(args.output, motion=args.motion)
+    if args.report:
+        from ..api import write_report
+
+        write_report(done, args.report)
     if not args.quiet:
         moved = done["retarget"]
         print(f"wrote {done['usda']} and {done['usdz']}: the humanoid ({len(done['rig']['joints'])} "

@@ -35,6 +35,10 @@ def build_parser():
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for command in COMMANDS:
         command.add_parser(sub)
+    for command_parser in sub.choices.values():  # the same switches after the command name
+        for flag in ("--quiet", "--verbose", "--debug"):
+            command_parser.add_argument(flag, action="store_true", default=argparse.SUPPRESS,
+                                        help=argparse.SUPPRESS)
     return parser
 
 

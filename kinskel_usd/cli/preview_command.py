@@ -14,14 +14,20 @@ def add_parser(sub):
     parser.add_argument("--frames", type=int, help="frames in a contact sheet of the motion")
     parser.add_argument("--gif", action="store_true", help="an animated GIF of the motion")
     parser.add_argument("--contraction", action="store_true", help="the contraction iterations")
+    parser.add_argument("--report", help="write a JSON report (joints' pixel positions per view)")
     parser.set_defaults(run=run)
 
 
 def run(args):
     from ..pictures import preview_file
 
-    preview_file(args.input, args.output, mesh=args.mesh, frames=args.frames, gif=args.gif,
-                 contraction=args.contraction)
+    from ..api import write_report
+
+    pixels = preview_file(args.input, args.output, mesh=args.mesh, frames=args.frames, gif=args.gif,
+                          contraction=args.contraction)
+    if args.report:
+        write_report({"input": args.input, "output": args.output,
+                      "joint_pixels": {view: xy.tolist() for view, xy in pixels.items()}}, args.report)
     if not args.quiet:
         print(f"wrote {args.output}")
     return 0

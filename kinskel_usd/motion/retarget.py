@@ -17,6 +17,7 @@ t = target (our skeleton), "ref" = a pose in which both hold the same posture.
 """
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,6 +29,8 @@ from .bvh import world_transforms
 from .foot_contacts import legs_of, pin_feet
 from .joint_map import JointMap, automatic_joint_map
 from .pose import rotations_between
+
+log = logging.getLogger(__name__)
 
 #: A frame 0 this many times farther from frame 1 than frame 1 is from frame 2 is a
 #: synthetic reference pose (the CMU converters' T-pose), left out of the output.
@@ -220,6 +223,8 @@ def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_
         "source_up": source_up.tolist(), "hip_height_ratio": scale,
         "fps": float(fps or motion.fps), "foot_contacts": feet, **mapping.as_dict(),
     }
+    log.info("retargeted %d frames; map %s; unmapped target joints %s", len(frames),
+             mapping.pairs, list(mapping.unmapped_target))
     return Retargeted(local, world, float(fps or motion.fps), frames, mapping, report)
 
 
