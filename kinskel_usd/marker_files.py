@@ -33,10 +33,22 @@ def read_markers_json(path):
         text = path.read_text(encoding="utf-8-sig")
     except OSError as error:
         raise BadInputError(f"{path}: cannot read markers ({error.strerror})") from None
+    except UnicodeDecodeError as error:
+        raise BadInputError(f"{path}: not a markers file (not UTF-8 text at byte {error.start})") from None
+    def unique_keys(pairs):
+        seen = {}
+        for key, value in pairs:
+            if key in seen:
+                raise BadInputError(f"{path}: marker {key!r} is given twice")
+            seen[key] = value
+        return seen
+
     try:
-        data = json.loads(text)
+        data = json.loads(text, object_pairs_hook=unique_keys)
     except json.JSONDecodeError as error:
         raise BadInputError(f"{path}: not JSON ({error.msg} at line {error.lineno})") from None
+    except RecursionError:
+        raise BadInputError(f"{path}: not a markers file (nested too deeply)") from None
     return markers_from_mapping(data, source=str(path))
 
 
