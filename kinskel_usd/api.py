@@ -150,29 +150,57 @@ def _markers(markers):
     return markers_from_mapping(dict(markers))
 
 
+def _stage_to_write(input_path, output_path, layer):
+    """A stage whose root layer becomes the output: the input flattened, or (``layer``) a
+    new layer that sublayers the input, so that only the new opinions are written."""
+    from pxr import Sdf, Usd, UsdGeom
+
+    from .usd.read import open_stage
+
+    source = open_stage(input_path)
+    if not layer:
+        return Usd.Stage.Open(source.Flatten())
+    root = Sdf.Layer.CreateAnonymous(Path(output_path).suffix)
+    root.subLayerPaths.append(str(Path(input_path).resolve()))  # relative once saved
+    stage = Usd.Stage.Open(root)
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.GetStageUpAxis(source))
+    UsdGeom.SetStageMetersPerUnit(stage, UsdGeom.GetStageMetersPerUnit(source))
+    if source.GetDefaultPrim():
+        root.defaultPrim = source.GetDefaultPrim().GetName()
+    return stage
+
+
+def _sublayer_relative(stage, input_path, output_path, layer):
+    """Point the output layer's sublayer at the input relative to where the output lives."""
+    import os
+
+    if layer:
+        stage.GetRootLayer().subLayerPaths[0] = os.path.relpath(
+            Path(input_path).resolve(), Path(output_path).resolve().parent)
+
+
 def rig_file(input_path, output_path, *, markers=None, mesh=None, report_path=None,
-             options=None, overwrite=False, progress=None):
+             options=None, overwrite=False, progress=None, layer=False):
     """Rig a USD file and write the result to another file.
 
-    The output keeps everything the input composes to (flattened) and adds the rig. The
-    input is never modified; the output is written atomically.
+    The output keeps everything the input composes to (flattened) and adds the rig; with
+    ``layer``, the output holds only the rig's opinions over the input, which it sublayers
+    (the input stays the asset). The input is never modified; the output is written
+    atomically.
 
     Returns
     -------
     RigResult
     """
-    from pxr import Usd
-
     from .usd.output import check_output_path, save_layer
-    from .usd.read import open_stage
 
     started = time.perf_counter()
     check_output_path(output_path, inputs=[input_path], overwrite=overwrite)
-    source = open_stage(input_path)
-    stage = Usd.Stage.Open(source.Flatten())
+    stage = _stage_to_write(input_path, output_path, layer)
     opened = time.perf_counter() - started
     result = rig(stage, markers=markers, mesh=mesh, options=options, progress=progress)
     started = time.perf_counter()
+    _sublayer_relative(stage, input_path, output_path, layer)
     save_layer(stage.GetRootLayer(), output_path)
     result.report["timings_s"]["open"] = round(opened, 4)
     result.report["timings_s"]["save"] = round(time.perf_counter() - started, 4)
@@ -332,17 +360,17 @@ def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleto
 
 
 def retarget_file(rigged_path, motion_path, output_path, *, joint_map=None, fps=None,
-                  in_place=False, foot_fix=True, report_path=None, overwrite=False, progress=None):
-    """Path form of :func:`retarget`: the rigged file and the clip in, a new file out."""
-    from pxr import Usd
-
+                  in_place=False, foot_fix=True, report_path=None, overwrite=False, progress=None,
+                  layer=False):
+    """Path form of :func:`retarget`: the rigged file and the clip in, a new file out (with
+    ``layer``, only the animation's opinions, over the rigged file)."""
     from .usd.output import check_output_path, save_layer
-    from .usd.read import open_stage
 
     check_output_path(output_path, inputs=[rigged_path, motion_path], overwrite=overwrite)
-    stage = Usd.Stage.Open(open_stage(rigged_path).Flatten())
+    stage = _stage_to_write(rigged_path, output_path, layer)
     report = retarget(stage, motion_path, joint_map=joint_map, fps=fps, in_place=in_place,
                       foot_fix=foot_fix, progress=progress).report
+    _sublayer_relative(stage, rigged_path, output_path, layer)
     save_layer(stage.GetRootLayer(), output_path)
     report.update({"input": str(rigged_path), "motion": str(motion_path), "output": str(output_path)})
     if report_path:

@@ -136,3 +136,31 @@ def test_fuzzed_markers_give_markers_or_our_error(tmp_path_factory, blob):
     except BadInputError:
         return
     assert np.isfinite(markers.positions).all()
+
+
+def test_layer_output_holds_only_the_new_opinions(tmp_path):
+    from pxr import Sdf, Usd, UsdGeom, UsdSkel
+
+    from usdcheck import assert_valid_usdskel
+
+    asset = tmp_path / "asset" / "humanoid.usda"
+    asset.parent.mkdir()
+    asset.write_bytes(SAMPLE.read_bytes())
+    (tmp_path / "shots").mkdir()
+    rig_layer = tmp_path / "shots" / "rig.usda"
+    assert main(["--quiet", "rig", str(asset), "-o", str(rig_layer), "--layer"]) == 0
+    layer = Sdf.Layer.FindOrOpen(str(rig_layer))
+    assert list(layer.subLayerPaths) == ["../asset/humanoid.usda"]
+    body = layer.GetPrimAtPath("/Humanoid/Body")
+    assert body.specifier == Sdf.SpecifierOver and "points" not in body.attributes
+    assert rig_layer.stat().st_size < asset.stat().st_size
+    assert_valid_usdskel(rig_layer)
+    stage = Usd.Stage.Open(str(rig_layer))
+    assert stage.GetPrimAtPath("/Humanoid").IsA(UsdSkel.Root)
+    assert UsdGeom.GetStageUpAxis(stage) == "Y" and stage.GetDefaultPrim().GetName() == "Humanoid"
+    if WALK.is_file():
+        walk_layer = tmp_path / "shots" / "walk.usda"
+        assert main(["--quiet", "retarget", str(rig_layer), str(WALK), "-o", str(walk_layer),
+                     "--layer"]) == 0
+        assert list(Sdf.Layer.FindOrOpen(str(walk_layer)).subLayerPaths) == ["rig.usda"]
+        assert_valid_usdskel(walk_layer)

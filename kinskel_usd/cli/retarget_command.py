@@ -23,6 +23,8 @@ def add_parser(sub):
     parser.add_argument("motion", help="the BVH file")
     parser.add_argument("-o", "--output", required=True, help="the USD file to write")
     add_options(parser)
+    parser.add_argument("--layer", action="store_true",
+                        help="write only the animation's opinions, in a layer over the input")
     parser.set_defaults(run=run)
 
 
@@ -36,7 +38,7 @@ def run(args):
         report = retarget_file(args.input, args.motion, args.output, joint_map=args.map,
                                fps=args.fps, in_place=args.in_place, foot_fix=not args.no_foot_fix,
                                report_path=args.report, overwrite=args.overwrite,
-                               progress=progress)
+                               progress=progress, layer=args.layer)
     finally:
         progress.close()
     if not args.quiet:

@@ -17,6 +17,8 @@ def add_parser(sub):
                         help="joints that may move one point (default 4)")
     parser.add_argument("--no-cache", action="store_true", help="do not reuse a cached contraction")
     parser.add_argument("--overwrite", action="store_true", help="allow replacing the input file")
+    parser.add_argument("--layer", action="store_true",
+                        help="write only the rig's opinions, in a layer that sublayers the input")
     parser.set_defaults(run=run)
 
 
@@ -31,7 +33,7 @@ def run(args):
                           report_path=args.report,
                           options=RigOptions(use_cache=not args.no_cache, weights=args.weights,
                                              max_influences=args.max_influences),
-                          overwrite=args.overwrite, progress=progress)
+                          overwrite=args.overwrite, progress=progress, layer=args.layer)
     finally:
         progress.close()
     if not args.quiet:
