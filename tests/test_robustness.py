@@ -164,3 +164,31 @@ def test_layer_output_holds_only_the_new_opinions(tmp_path):
                      "--layer"]) == 0
         assert list(Sdf.Layer.FindOrOpen(str(walk_layer)).subLayerPaths) == ["rig.usda"]
         assert_valid_usdskel(walk_layer)
+
+
+def test_same_skeleton_at_any_scale_and_up_axis():
+    import warnings
+
+    from kinskel_usd.model import Markers, PolygonMesh
+    from kinskel_usd.options import RigOptions
+    from kinskel_usd.rigging import rig_mesh
+    from kinskel_usd.sample import sample_humanoid
+
+    mesh, markers, _ = sample_humanoid()
+    turn = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]], float)  # +Y up -> +Z up
+    results = {}
+    for key, scale, rotation, up in (("x1", 1.0, np.eye(3), (0, 1, 0)), ("x0.001", 1e-3, np.eye(3), (0, 1, 0)),
+                                     ("x1000", 1e3, np.eye(3), (0, 1, 0)), ("z-up", 1.0, turn, (0, 0, 1))):
+        points = mesh.points @ rotation.T * scale
+        found = Markers(markers.names, markers.positions @ rotation.T * scale)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            rigged = rig_mesh(PolygonMesh(points, mesh.face_counts, mesh.face_indices), found, up=up,
+                              options=RigOptions(use_cache=False))
+        results[key] = (rigged, scale, rotation)
+    reference = results["x1"][0]
+    size = np.ptp(reference.skeleton.positions, axis=0).max()
+    for key, (rigged, scale, rotation) in results.items():
+        assert rigged.skeleton.names == reference.skeleton.names, key
+        back = (rigged.skeleton.positions / scale) @ rotation
+        assert np.abs(back - reference.skeleton.positions).max() <= 1e-4 * size, key
