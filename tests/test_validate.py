@@ -1,5 +1,4 @@
 """kinskel validate: each defect of a small skinned asset is found, naming its prim."""
-import numpy as np
 import pytest
 from pxr import Gf, Usd, UsdGeom, UsdSkel, Vt
 
