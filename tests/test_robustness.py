@@ -21,8 +21,8 @@ from hypothesis import strategies as st  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLE = ROOT / "samples" / "humanoid.usda"
 WALK = DATA / "motion/makehuman/walk1.bvh"
-#: Examples per fuzz test in CI; benchmarks/fuzz.py runs more.
-FUZZ_EXAMPLES = 150
+#: Examples per fuzz test: 150 in CI; benchmarks/fuzz.py runs more through the variable.
+FUZZ_EXAMPLES = int(__import__("os").environ.get("KINSKEL_FUZZ_EXAMPLES", "150"))
 
 
 def _run(*arguments, cwd):
