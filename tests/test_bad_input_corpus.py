@@ -9,15 +9,16 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from pxr import Gf, Sdf, Usd, UsdGeom
+from pxr import Gf, Usd, UsdGeom
 
 from kinskel_usd.mesh_files import MeshPart
-from kinskel_usd.model import Markers, PolygonMesh
+from kinskel_usd.model import Markers
 from kinskel_usd.sample import sample_humanoid
-from kinskel_usd.usd.asset import build_asset, define_mesh
+from kinskel_usd.usd.asset import build_asset
 from usdcheck import assert_valid_usdskel
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -30,12 +31,11 @@ def _kinskel(*arguments, cwd):
 
 
 def _write(path, points, counts, indices, markers, *, up="Y", meters=1.0, extra=None):
+    """A USD file with the mesh exactly as given, bad or not (no PolygonMesh checks)."""
     stage = Usd.Stage.CreateNew(str(path))
-    part = MeshPart("Body", PolygonMesh.__new__(PolygonMesh))
-    object.__setattr__(part.mesh, "points", np.asarray(points, float))
-    object.__setattr__(part.mesh, "face_counts", np.asarray(counts, np.int64))
-    object.__setattr__(part.mesh, "face_indices", np.asarray(indices, np.int64))
-    object.__setattr__(part.mesh, "name", "body")
+    raw = SimpleNamespace(points=np.asarray(points, float), face_counts=np.asarray(counts, np.int64),
+                          face_indices=np.asarray(indices, np.int64))
+    part = MeshPart("Body", raw)
     build_asset(stage, "Char", [part], markers, up_axis=up, meters_per_unit=meters)
     if extra:
         extra(stage)
@@ -46,10 +46,6 @@ def _write(path, points, counts, indices, markers, *, up="Y", meters=1.0, extra=
 def _humanoid():
     mesh, markers, _ = sample_humanoid()
     return mesh.points.copy(), mesh.face_counts.copy(), mesh.face_indices.copy(), markers
-
-
-def _triangles(counts, indices):
-    return np.asarray(indices).reshape(-1, 4)
 
 
 CASES = {}
