@@ -380,7 +380,7 @@ def retarget_file(rigged_path, motion_path, output_path, *, joint_map=None, fps=
 
 def animate_file(input_path, motion_path, output_path, *, markers=None, mesh=None, options=None,
                  joint_map=None, fps=None, in_place=False, foot_fix=True, report_path=None,
-                 overwrite=False):
+                 overwrite=False, progress=None):
     """Rig and retarget in one go: a USD asset with markers and a BVH clip in, an animated,
     skinned character out. Returns ``{"rig": ..., "retarget": ...}`` reports."""
     from pxr import Usd
@@ -390,9 +390,9 @@ def animate_file(input_path, motion_path, output_path, *, markers=None, mesh=Non
 
     check_output_path(output_path, inputs=[input_path, motion_path], overwrite=overwrite)
     stage = Usd.Stage.Open(open_stage(input_path).Flatten())
-    rigged = rig(stage, markers=markers, mesh=mesh, options=options)
+    rigged = rig(stage, markers=markers, mesh=mesh, options=options, progress=progress)
     moved = retarget(stage, motion_path, joint_map=joint_map, fps=fps, in_place=in_place,
-                     foot_fix=foot_fix, skeleton=rigged.skeleton_path).report
+                     foot_fix=foot_fix, skeleton=rigged.skeleton_path, progress=progress).report
     save_layer(stage.GetRootLayer(), output_path)
     report = {"rig": rigged.report, "retarget": moved, "input": str(input_path),
               "motion": str(motion_path), "output": str(output_path)}
@@ -401,7 +401,7 @@ def animate_file(input_path, motion_path, output_path, *, markers=None, mesh=Non
     return report
 
 
-def demo(folder="kinskel_demo", *, motion=None):
+def demo(folder="kinskel_demo", *, motion=None, progress=None):
     """The main job on the built-in sample: the generated humanoid, rigged, skinned and
     walking, as ``demo.usda`` and ``demo.usdz`` in ``folder``.
 
@@ -432,7 +432,8 @@ def demo(folder="kinskel_demo", *, motion=None):
         motion = folder / "walk.bvh"
         write_text(motion, format_bvh(walk_cycle(joints)))
     usda, usdz = folder / "demo.usda", folder / "demo.usdz"
-    report = animate_file(asset, motion, usda, report_path=folder / "demo.json", overwrite=True)
+    report = animate_file(asset, motion, usda, report_path=folder / "demo.json", overwrite=True,
+                          progress=progress)
     from pxr import Usd
 
     from .usd.output import save_layer

@@ -20,10 +20,16 @@ def add_parser(sub):
 def run(args):
     from ..api import animate_file
 
-    report = animate_file(args.input, args.motion, args.output, markers=args.markers,
-                          mesh=args.mesh, joint_map=args.map, fps=args.fps, in_place=args.in_place,
-                          foot_fix=not args.no_foot_fix, report_path=args.report,
-                          overwrite=args.overwrite)
+    from .progress import ProgressBar
+
+    progress = ProgressBar(enabled=not args.quiet)
+    try:
+        report = animate_file(args.input, args.motion, args.output, markers=args.markers,
+                              mesh=args.mesh, joint_map=args.map, fps=args.fps,
+                              in_place=args.in_place, foot_fix=not args.no_foot_fix,
+                              report_path=args.report, overwrite=args.overwrite, progress=progress)
+    finally:
+        progress.close()
     if not args.quiet:
         moved = report["retarget"]
         print(f"wrote {args.output}: {len(report['rig']['joints'])} joints, {moved['frames']} "

@@ -16,7 +16,13 @@ def add_parser(sub):
 def run(args):
     from ..api import demo
 
-    done = demo(args.output, motion=args.motion)
+    from .progress import ProgressBar
+
+    progress = ProgressBar(enabled=not args.quiet)
+    try:
+        done = demo(args.output, motion=args.motion, progress=progress)
+    finally:
+        progress.close()
     if args.report:
         from ..api import write_report
 
