@@ -150,35 +150,6 @@ def _markers(markers):
     return markers_from_mapping(dict(markers))
 
 
-def _stage_to_write(input_path, output_path, layer):
-    """A stage whose root layer becomes the output: the input flattened, or (``layer``) a
-    new layer that sublayers the input, so that only the new opinions are written."""
-    from pxr import Sdf, Usd, UsdGeom
-
-    from .usd.read import open_stage
-
-    source = open_stage(input_path)
-    if not layer:
-        return Usd.Stage.Open(source.Flatten())
-    root = Sdf.Layer.CreateAnonymous(Path(output_path).suffix)
-    root.subLayerPaths.append(str(Path(input_path).resolve()))  # relative once saved
-    stage = Usd.Stage.Open(root)
-    UsdGeom.SetStageUpAxis(stage, UsdGeom.GetStageUpAxis(source))
-    UsdGeom.SetStageMetersPerUnit(stage, UsdGeom.GetStageMetersPerUnit(source))
-    if source.GetDefaultPrim():
-        root.defaultPrim = source.GetDefaultPrim().GetName()
-    return stage
-
-
-def _sublayer_relative(stage, input_path, output_path, layer):
-    """Point the output layer's sublayer at the input relative to where the output lives."""
-    import os
-
-    if layer:
-        stage.GetRootLayer().subLayerPaths[0] = os.path.relpath(
-            Path(input_path).resolve(), Path(output_path).resolve().parent)
-
-
 def rig_file(input_path, output_path, *, markers=None, mesh=None, report_path=None,
              options=None, overwrite=False, progress=None, layer=False):
     """Rig a USD file and write the result to another file.
@@ -192,15 +163,15 @@ def rig_file(input_path, output_path, *, markers=None, mesh=None, report_path=No
     -------
     RigResult
     """
-    from .usd.output import check_output_path, save_layer
+    from .usd.output import check_output_path, point_sublayer, save_layer, stage_to_write
 
     started = time.perf_counter()
     check_output_path(output_path, inputs=[input_path], overwrite=overwrite)
-    stage = _stage_to_write(input_path, output_path, layer)
+    stage = stage_to_write(input_path, output_path, layer)
     opened = time.perf_counter() - started
     result = rig(stage, markers=markers, mesh=mesh, options=options, progress=progress)
     started = time.perf_counter()
-    _sublayer_relative(stage, input_path, output_path, layer)
+    point_sublayer(stage, input_path, output_path, layer)
     save_layer(stage.GetRootLayer(), output_path)
     result.report["timings_s"]["open"] = round(opened, 4)
     result.report["timings_s"]["save"] = round(time.perf_counter() - started, 4)
@@ -234,10 +205,8 @@ def import_mesh(mesh_path, output_path, *, markers=None, up_axis="Y", meters_per
     list of str
         The mesh prim paths written.
     """
-    from pxr import Usd
-
     from .usd.asset import build_asset
-    from .usd.output import check_output_path, save_layer
+    from .usd.output import check_output_path, new_stage, save_layer
 
     if str(up_axis).upper() not in ("Y", "Z"):
         raise BadInputError(f"up axis must be Y or Z, got {up_axis!r}")
@@ -246,7 +215,7 @@ def import_mesh(mesh_path, output_path, *, markers=None, up_axis="Y", meters_per
     check_output_path(output_path, inputs=[mesh_path], overwrite=overwrite)
     parts = read_mesh_file(mesh_path)
     found = _markers(markers) if markers is not None else None
-    stage = Usd.Stage.CreateInMemory()
+    stage = new_stage()
     paths = build_asset(stage, Path(mesh_path).stem, parts, found, up_axis=str(up_axis),
                         meters_per_unit=meters_per_unit)
     save_layer(stage.GetRootLayer(), output_path)
@@ -271,17 +240,15 @@ def pose_file(input_path, output_path, turns, *, skeleton=None, time=1.0, overwr
     str
         The SkelAnimation's prim path.
     """
-    from pxr import Usd
-
     from .motion.pose import turned_pose
-    from .usd.output import check_output_path, save_layer
-    from .usd.read import find_skeleton, open_stage, read_skeleton
+    from .usd.output import check_output_path, save_layer, stage_to_write
+    from .usd.read import find_skeleton, read_skeleton
     from .usd.write import set_playback, write_animation
 
     check_output_path(output_path, inputs=[input_path], overwrite=overwrite)
     if not isinstance(turns, dict):
         turns = {joint: (axis, degrees) for joint, axis, degrees in turns}
-    stage = Usd.Stage.Open(open_stage(input_path).Flatten())
+    stage = stage_to_write(input_path, output_path)
     prim = find_skeleton(stage, skeleton)
     rig = read_skeleton(prim)
     for joint, (axis, degrees) in turns.items():
@@ -364,13 +331,13 @@ def retarget_file(rigged_path, motion_path, output_path, *, joint_map=None, fps=
                   layer=False):
     """Path form of :func:`retarget`: the rigged file and the clip in, a new file out (with
     ``layer``, only the animation's opinions, over the rigged file)."""
-    from .usd.output import check_output_path, save_layer
+    from .usd.output import check_output_path, point_sublayer, save_layer, stage_to_write
 
     check_output_path(output_path, inputs=[rigged_path, motion_path], overwrite=overwrite)
-    stage = _stage_to_write(rigged_path, output_path, layer)
+    stage = stage_to_write(rigged_path, output_path, layer)
     report = retarget(stage, motion_path, joint_map=joint_map, fps=fps, in_place=in_place,
                       foot_fix=foot_fix, progress=progress).report
-    _sublayer_relative(stage, rigged_path, output_path, layer)
+    point_sublayer(stage, rigged_path, output_path, layer)
     save_layer(stage.GetRootLayer(), output_path)
     report.update({"input": str(rigged_path), "motion": str(motion_path), "output": str(output_path)})
     if report_path:
@@ -383,13 +350,10 @@ def animate_file(input_path, motion_path, output_path, *, markers=None, mesh=Non
                  overwrite=False, progress=None):
     """Rig and retarget in one go: a USD asset with markers and a BVH clip in, an animated,
     skinned character out. Returns ``{"rig": ..., "retarget": ...}`` reports."""
-    from pxr import Usd
-
-    from .usd.output import check_output_path, save_layer
-    from .usd.read import open_stage
+    from .usd.output import check_output_path, save_layer, stage_to_write
 
     check_output_path(output_path, inputs=[input_path, motion_path], overwrite=overwrite)
-    stage = Usd.Stage.Open(open_stage(input_path).Flatten())
+    stage = stage_to_write(input_path, output_path)
     rigged = rig(stage, markers=markers, mesh=mesh, options=options, progress=progress)
     moved = retarget(stage, motion_path, joint_map=joint_map, fps=fps, in_place=in_place,
                      foot_fix=foot_fix, skeleton=rigged.skeleton_path, progress=progress).report
@@ -434,12 +398,9 @@ def demo(folder="kinskel_demo", *, motion=None, progress=None):
     usda, usdz = folder / "demo.usda", folder / "demo.usdz"
     report = animate_file(asset, motion, usda, report_path=folder / "demo.json", overwrite=True,
                           progress=progress)
-    from pxr import Usd
+    from .usd.output import copy_as
 
-    from .usd.output import save_layer
-
-    written = Usd.Stage.Open(str(usda))
-    save_layer(written.GetRootLayer(), usdz)
+    copy_as(usda, usdz)
     pictures = []
     try:
         from .pictures import preview_file

@@ -3,8 +3,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from .errors import BadInputError
 
 
@@ -14,15 +12,12 @@ def preview_file(input_path, output_path, *, mesh=None, frames=None, gif=False,
     motion as a contact sheet of ``frames`` frames or a GIF, or the contraction at 1, 2, 4
     and 6 iterations. Returns the joints' pixel positions per view (static pictures).
     """
-    from pxr import Usd, UsdSkel
-
     from . import preview
     from .geometry.contraction import contract
     from .geometry.correspondence import body_axes
     from .geometry.surface import prepare_surface, triangulate
-    from .usd.convert import matrix_from_usd
-    from .usd.read import choose_mesh, open_stage, read_markers, read_mesh, up_vector
-    from .usd.write import skinned_points
+    from .usd.read import (choose_mesh, open_stage, posed_frames, read_mesh, skeleton_or_markers,
+                           up_vector)
 
     output_path = Path(output_path)
     if not output_path.parent.resolve().is_dir():
@@ -32,17 +27,7 @@ def preview_file(input_path, output_path, *, mesh=None, frames=None, gif=False,
     polygons, _ = read_mesh(prim)
     triangles, _ = triangulate(polygons.face_counts, polygons.face_indices)
     up = up_vector(stage)
-    skeletons = [p for p in stage.Traverse() if p.IsA(UsdSkel.Skeleton)]
-    if skeletons:
-        skel = UsdSkel.Skeleton(skeletons[0])
-        joints = list(skel.GetJointsAttr().Get())
-        topology = UsdSkel.Topology(joints)
-        parents = np.array([topology.GetParent(j) for j in range(len(joints))])
-        names = [j.split("/")[-1] for j in joints]
-        positions = np.array([matrix_from_usd(m)[:3, 3] for m in skel.GetBindTransformsAttr().Get()])
-    else:
-        found = read_markers(stage)
-        names, positions, parents = list(found.names), found.positions, -np.ones(len(found), int)
+    names, parents, positions, skeleton = skeleton_or_markers(stage)
     front = body_axes(polygons.points, up, names, positions if len(names) else None).front
     if contraction:
         surface = prepare_surface(polygons.points, polygons.face_counts, polygons.face_indices)
@@ -59,20 +44,11 @@ def preview_file(input_path, output_path, *, mesh=None, frames=None, gif=False,
                                     surface.triangles, up=up, front=front)
         return {}
     if frames or gif:
-        if not skeletons:
+        if skeleton is None:
             raise BadInputError(f"{input_path}: no Skeleton to animate (rig it first)")
-        query = UsdSkel.Cache().GetSkelQuery(skel)
-        start, end = stage.GetStartTimeCode(), stage.GetEndTimeCode()
-        count = int(frames or (24 if gif else 8))
-        times = (np.unique(np.round(np.linspace(start, end, max(count, 1)))) if end > start
-                 else [start])
-        root = UsdSkel.Root.Find(prim).GetPrim()
-        shots = []
-        for code in times:
-            points = skinned_points(stage, root, Usd.TimeCode(float(code)))
-            joint_world = np.array([matrix_from_usd(m)[:3, 3]
-                                    for m in query.ComputeJointSkelTransforms(Usd.TimeCode(float(code)))])
-            shots.append((float(code), points[:len(polygons.points)], joint_world))
+        shots = [(time, points[:len(polygons.points)], joints)
+                 for time, points, joints in posed_frames(stage, prim, skeleton,
+                                                          int(frames or (24 if gif else 8)))]
         preview.contact_sheet(output_path, shots, triangles, None, parents, up=up, front=front,
                               gif=gif or output_path.suffix.lower() == ".gif")
         return {}

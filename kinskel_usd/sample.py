@@ -34,16 +34,14 @@ def sample_humanoid():
 
 def write_sample(folder):
     """Write ``humanoid.usda`` and ``humanoid.joints.json`` into ``folder``; returns their paths."""
-    from pxr import Usd
-
     from .mesh_files import MeshPart
     from .usd.asset import build_asset
-    from .usd.output import save_layer
+    from .usd.output import new_stage, save_layer
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     mesh, markers, joints = sample_humanoid()
-    stage = Usd.Stage.CreateInMemory()
+    stage = new_stage()
     build_asset(stage, "Humanoid", [MeshPart("Body", mesh)], markers, up_axis="Y",
                 meters_per_unit=1.0)
     usd_path = folder / "humanoid.usda"

@@ -4,7 +4,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from pxr import Sdf, Tf, UsdUtils
+from pxr import Sdf, Tf, Usd, UsdGeom, UsdUtils
 
 from ..errors import BadInputError, KinskelError
 from ..files import replacing
@@ -53,3 +53,41 @@ def _export(layer, filename):
         raise KinskelError(f"{filename}: could not write ({error})") from None
     if not ok:
         raise KinskelError(f"{filename}: could not write")
+
+
+def stage_to_write(input_path, output_path, layer=False):
+    """A stage whose root layer becomes the output: the input flattened (everything it
+    composes to), or with ``layer`` a new layer that sublayers the input, so that only the
+    new opinions are written (see :func:`point_sublayer`)."""
+    from .read import open_stage
+
+    source = open_stage(input_path)
+    if not layer:
+        return Usd.Stage.Open(source.Flatten())
+    root = Sdf.Layer.CreateAnonymous(Path(output_path).suffix)
+    root.subLayerPaths.append(str(Path(input_path).resolve()))  # relative once saved
+    stage = Usd.Stage.Open(root)
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.GetStageUpAxis(source))
+    UsdGeom.SetStageMetersPerUnit(stage, UsdGeom.GetStageMetersPerUnit(source))
+    if source.GetDefaultPrim():
+        root.defaultPrim = source.GetDefaultPrim().GetName()
+    return stage
+
+
+def point_sublayer(stage, input_path, output_path, layer=False):
+    """Make a ``layer`` output's sublayer path relative to where the output is written."""
+    if layer:
+        stage.GetRootLayer().subLayerPaths[0] = os.path.relpath(
+            Path(input_path).resolve(), Path(output_path).resolve().parent)
+
+
+def copy_as(input_path, output_path):
+    """Write a USD file again in another format (``.usda`` -> ``.usdz``)."""
+    from .read import open_stage
+
+    save_layer(open_stage(input_path).GetRootLayer(), output_path)
+
+
+def new_stage():
+    """An empty stage in memory, for building an asset."""
+    return Usd.Stage.CreateInMemory()

@@ -193,3 +193,36 @@ def read_skeleton(prim):
     parents = np.array([topology.GetParent(j) for j in range(len(joints))], dtype=np.int64)
     names = tuple(j.split("/")[-1] for j in joints)
     return Skeleton(names, parents, np.array([matrix_from_usd(m) for m in binds]))
+
+
+def skeleton_or_markers(stage):
+    """``(names, parents, positions, skeleton prim or None)``: the first Skeleton's joints at
+    bind time, or else the stage's markers (with no parents)."""
+    from pxr import UsdSkel
+
+    skeletons = [p for p in stage.Traverse() if p.IsA(UsdSkel.Skeleton)]
+    if skeletons:
+        rig = read_skeleton(skeletons[0])
+        return list(rig.names), rig.parents, rig.positions, skeletons[0]
+    found = read_markers(stage)
+    return list(found.names), -np.ones(len(found), dtype=np.int64), found.positions, None
+
+
+def posed_frames(stage, mesh_prim, skeleton_prim, count):
+    """``count`` evenly spread frames of an animated rig: ``(time, skinned points of the
+    SkelRoot's meshes, joint positions)``, in the SkelRoot's space."""
+    from pxr import UsdSkel
+
+    from .write import skinned_points
+
+    query = UsdSkel.Cache().GetSkelQuery(UsdSkel.Skeleton(skeleton_prim))
+    start, end = stage.GetStartTimeCode(), stage.GetEndTimeCode()
+    times = np.unique(np.round(np.linspace(start, end, max(count, 1)))) if end > start else [start]
+    root = UsdSkel.Root.Find(mesh_prim).GetPrim()
+    frames = []
+    for code in times:
+        time = Usd.TimeCode(float(code))
+        points = skinned_points(stage, root, time)
+        joints = np.array([matrix_from_usd(m)[:3, 3] for m in query.ComputeJointSkelTransforms(time)])
+        frames.append((float(code), points, joints))
+    return frames
