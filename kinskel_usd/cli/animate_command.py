@@ -20,16 +20,13 @@ def add_parser(sub):
 def run(args):
     from ..api import animate_file
 
-    from .progress import ProgressBar
+    from .progress import progress_for
 
-    progress = ProgressBar(enabled=not args.quiet)
-    try:
+    with progress_for(args) as progress:
         report = animate_file(args.input, args.motion, args.output, markers=args.markers,
                               mesh=args.mesh, joint_map=args.map, fps=args.fps,
                               in_place=args.in_place, foot_fix=not args.no_foot_fix,
                               report_path=args.report, overwrite=args.overwrite, progress=progress)
-    finally:
-        progress.close()
     if not args.quiet:
         moved = report["retarget"]
         print(f"wrote {args.output}: {len(report['rig']['joints'])} joints, {moved['frames']} "

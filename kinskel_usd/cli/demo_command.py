@@ -16,13 +16,10 @@ def add_parser(sub):
 def run(args):
     from ..api import demo
 
-    from .progress import ProgressBar
+    from .progress import progress_for
 
-    progress = ProgressBar(enabled=not args.quiet)
-    try:
+    with progress_for(args) as progress:
         done = demo(args.output, motion=args.motion, progress=progress)
-    finally:
-        progress.close()
     if args.report:
         from ..api import write_report
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import sys
 import time
+from contextlib import contextmanager
 
 
 class ProgressBar:
@@ -33,3 +34,13 @@ class ProgressBar:
         if self.enabled and self.drawn:
             self.stream.write("\n")
             self.stream.flush()
+
+
+@contextmanager
+def progress_for(args):
+    """A :class:`ProgressBar` for a command (off with ``--quiet``), its line ended at exit."""
+    bar = ProgressBar(enabled=not getattr(args, "quiet", False))
+    try:
+        yield bar
+    finally:
+        bar.close()

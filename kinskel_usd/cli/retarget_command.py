@@ -31,16 +31,13 @@ def add_parser(sub):
 def run(args):
     from ..api import retarget_file
 
-    from .progress import ProgressBar
+    from .progress import progress_for
 
-    progress = ProgressBar(enabled=not args.quiet)
-    try:
+    with progress_for(args) as progress:
         report = retarget_file(args.input, args.motion, args.output, joint_map=args.map,
                                fps=args.fps, in_place=args.in_place, foot_fix=not args.no_foot_fix,
                                report_path=args.report, overwrite=args.overwrite,
                                progress=progress, layer=args.layer)
-    finally:
-        progress.close()
     if not args.quiet:
         print(f"wrote {args.output}: {report['frames']} frames at {report['fps']:g} fps, "
               f"{len(report['map'])} joints mapped, {len(report['unmapped_target'])} target joints unmapped")

@@ -25,17 +25,14 @@ def add_parser(sub):
 def run(args):
     from ..api import rig_file
     from ..options import RigOptions
-    from .progress import ProgressBar
+    from .progress import progress_for
 
-    progress = ProgressBar(enabled=not args.quiet)
-    try:
+    with progress_for(args) as progress:
         result = rig_file(args.input, args.output, markers=args.markers, mesh=args.mesh,
                           report_path=args.report,
                           options=RigOptions(use_cache=not args.no_cache, weights=args.weights,
                                              max_influences=args.max_influences),
                           overwrite=args.overwrite, progress=progress, layer=args.layer)
-    finally:
-        progress.close()
     if not args.quiet:
         contraction = result.report["contraction"]
         print(f"wrote {args.output}: {len(result.skeleton.names)} joints under "
