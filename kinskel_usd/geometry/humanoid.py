@@ -230,7 +230,7 @@ def surface_nets(values, origin, spacing):
                 t = v0[cross] / (v0[cross] - v1[cross])
                 total[cross] += p0[cross] + t[:, None] * (p1[cross] - p0[cross])
                 count[cross] += 1
-    points = origin + spacing * (total / count[:, None] + 0.0)
+    points = origin + spacing * (total / count[:, None])
     quads = []
     for axis in range(3):
         u, v = [x for x in range(3) if x != axis]

@@ -70,12 +70,3 @@ class RayCaster:
             distances, entering = distances[keep], entering[keep]
         return distances, entering
 
-
-def ray_crossings(origin, direction, vertices, triangles):
-    """One ray against a surface: see :meth:`RayCaster.crossings`."""
-    return RayCaster(vertices, triangles).crossings(origin, direction)
-
-
-def ray_hits(origin, direction, vertices, triangles):
-    """Distances along a ray to the surface crossings, ascending."""
-    return ray_crossings(origin, direction, vertices, triangles)[0]

@@ -296,7 +296,9 @@ def local_transforms(motion, frames=None):
     local = np.tile(np.eye(4), (count, len(motion.names), 1, 1))
     for j, channels in enumerate(motion.channels):
         columns = motion.columns(j)
-        local[:, j, :3, 3] = motion.offsets[j]
+        positioned = any(c.endswith("position") for c in channels)
+        # position channels replace the OFFSET; on a root the OFFSET is then ignored entirely
+        local[:, j, :3, 3] = 0.0 if positioned and motion.parents[j] < 0 else motion.offsets[j]
         rotation_axes, rotation_columns = [], []
         for channel, column in zip(channels, columns):
             axis = "XYZ".index(channel[0])
@@ -308,13 +310,6 @@ def local_transforms(motion, frames=None):
         if rotation_axes:
             local[:, j, :3, :3] = Rotation.from_euler(
                 "".join(rotation_axes), values[:, rotation_columns], degrees=True).as_matrix()
-    # a root with position channels ignores its OFFSET, a child's position channels
-    # replace it: both are what the loop above did, except a root's unset position axes
-    for j, channels in enumerate(motion.channels):
-        if motion.parents[j] < 0 and any(c.endswith("position") for c in channels):
-            for axis in range(3):
-                if "XYZ"[axis] + "position" not in channels:
-                    local[:, j, axis, 3] = 0.0
     return local
 
 

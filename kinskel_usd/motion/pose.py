@@ -52,11 +52,20 @@ def turned_pose(skeleton, turns):
 
 
 def rotations_between(a, b):
-    """Rotations ``(f, 3, 3)`` taking unit vectors a onto b, frame by frame (Rodrigues)."""
+    """The smallest rotations ``(f, 3, 3)`` taking unit vectors a onto b, frame by frame
+    (Rodrigues); opposite vectors turn half a turn about an axis square to them."""
+    a, b = np.atleast_2d(a).astype(np.float64), np.atleast_2d(b).astype(np.float64)
     axis = np.cross(a, b)
     sine = np.linalg.norm(axis, axis=1)
     cosine = np.einsum("ij,ij->i", a, b)
-    axis = axis / np.where(sine > 1e-12, sine, 1.0)[:, None]
+    opposite = (sine < 1e-12) & (cosine < 0)
+    if opposite.any():
+        helper = np.where(np.abs(a[opposite, :1]) < 0.9, [[1.0, 0, 0]], [[0, 1.0, 0]])
+        square = np.cross(a[opposite], helper)
+        axis[opposite] = square
+        sine[opposite] = 0.0
+    length = np.linalg.norm(axis, axis=1)
+    axis = axis / np.where(length > 1e-12, length, 1.0)[:, None]
     k = np.zeros((len(a), 3, 3))
     k[:, 0, 1], k[:, 0, 2], k[:, 1, 2] = -axis[:, 2], axis[:, 1], -axis[:, 0]
     k[:, 1, 0], k[:, 2, 0], k[:, 2, 1] = axis[:, 2], -axis[:, 1], axis[:, 0]

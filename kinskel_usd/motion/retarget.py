@@ -21,7 +21,6 @@ import logging
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from .. import naming
 from ..errors import BadInputError
@@ -78,15 +77,7 @@ def up_axis_of(positions, parents, names):
 
 def _rotation_between(a, b):
     """The smallest rotation taking unit vector a onto unit vector b, (3, 3)."""
-    v = np.cross(a, b)
-    c = float(a @ b)
-    if np.linalg.norm(v) < 1e-12:
-        if c > 0:
-            return np.eye(3)
-        axis = np.cross(a, [1.0, 0, 0]) if abs(a[0]) < 0.9 else np.cross(a, [0, 1.0, 0])
-        return Rotation.from_rotvec(np.pi * axis / np.linalg.norm(axis)).as_matrix()
-    angle = np.arctan2(np.linalg.norm(v), c)
-    return Rotation.from_rotvec(v / np.linalg.norm(v) * angle).as_matrix()
+    return rotations_between(a, b)[0]
 
 
 def _height_above_floor(positions, joint, up):

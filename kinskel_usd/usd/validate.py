@@ -10,6 +10,8 @@ from dataclasses import dataclass
 import numpy as np
 from pxr import Sdf, Tf, Usd, UsdGeom, UsdSkel, UsdValidation
 
+from .convert import matrix_from_usd
+
 #: Joint weights of a point may sum to 1 within this.
 WEIGHT_SUM_TOLERANCE = 1e-3
 #: Rest transforms composed down the hierarchy match the bind transforms within this.
@@ -101,8 +103,8 @@ def _skeleton(prim):
                                               f"({len(joints)}), has {0 if values is None else len(values)}"))
     if any(p.severity == "error" for p in out):
         return out
-    bind = np.array([np.array(m).reshape(4, 4).T for m in binds])
-    rest = np.array([np.array(m).reshape(4, 4).T for m in rests])
+    bind = np.array([matrix_from_usd(m) for m in binds])
+    rest = np.array([matrix_from_usd(m) for m in rests])
     det = np.linalg.det(bind[:, :3, :3])
     if (det <= 0).any():
         out.append(Problem("error", path, f"{int((det <= 0).sum())} bind matrices are mirrored or "

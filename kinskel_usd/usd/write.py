@@ -15,7 +15,7 @@ import numpy as np
 from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel, Vt
 
 from ..errors import BadInputError
-from .convert import matrices_to_usd, matrix_to_usd, transform_points
+from .convert import matrices_to_usd, matrix_from_usd, matrix_to_usd, transform_points
 from .read import world_matrix
 
 #: Prim types a SkelRoot may replace (they are grouping prims with no data of their own).
@@ -240,13 +240,13 @@ def _reach_from_joints(stage, root, skel):
     """How far the bound points reach from their nearest joint in the bind pose."""
     from scipy.spatial import cKDTree
 
-    binds = np.array([np.array(m).reshape(4, 4).T for m in skel.GetBindTransformsAttr().Get()])
+    binds = np.array([matrix_from_usd(m) for m in skel.GetBindTransformsAttr().Get()])
     tree = cKDTree(binds[:, :3, 3])
     reach = 0.0
     for prim in Usd.PrimRange(root):
         if prim.HasAPI(UsdSkel.BindingAPI) and prim.IsA(UsdGeom.Mesh):
             binding = UsdSkel.BindingAPI(prim)
-            geom_bind = np.array(binding.GetGeomBindTransformAttr().Get() or Gf.Matrix4d(1)).reshape(4, 4).T
+            geom_bind = matrix_from_usd(binding.GetGeomBindTransformAttr().Get() or Gf.Matrix4d(1))
             points = transform_points(geom_bind, np.array(UsdGeom.Mesh(prim).GetPointsAttr().Get(), float))
             reach = max(reach, float(tree.query(points)[0].max()))
     return reach
