@@ -35,3 +35,18 @@ def deformation(mesh, rigs, joint, radius=0.08):
         skinned[kind] = moved
     apart = np.linalg.norm(skinned["heat"] - skinned["rigid"], axis=1).max() / height
     return figures, apart
+
+
+def dense_weights(indices, weights, joint_count):
+    """``(v, joint_count)`` weights from per-vertex ``(indices, weights)``."""
+    dense = np.zeros((len(indices), joint_count))
+    rows = np.repeat(np.arange(len(indices))[:, None], indices.shape[1], axis=1)
+    np.add.at(dense, (rows, indices), weights)
+    return dense
+
+
+def agreement(ours, theirs, near):
+    """Over the vertices ``near``: the fraction whose largest weight is on the same joint,
+    and the mean of half the L1 distance between the two weightings (0 same, 1 disjoint)."""
+    same = ours[near].argmax(axis=1) == theirs[near].argmax(axis=1)
+    return float(same.mean()), float(0.5 * np.abs(ours[near] - theirs[near]).sum(axis=1).mean())

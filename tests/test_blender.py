@@ -6,52 +6,27 @@ own, ``$KINSKEL_BLENDER_VENV`` (default ``.venv-blender`` in the checkout), kept
 run; where that cannot be done it skips, unless ``KINSKEL_REQUIRE_BLENDER=1`` (set by CI)
 makes it fail.
 """
-import json
 import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 from pxr import Usd, UsdGeom, UsdSkel, Vt
 
 from kinskel_usd.cli.main import main
+from blender_runner import (PYTHON, blender_objects, bound_mesh, group_weights, has_bpy,
+                            install_bpy)
+from deformation_figures import BENDS, agreement
 
-DUMP = Path(__file__).with_name("blender_dump.py")
 Y_UP_TO_Z_UP = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]], float)
-
-
-VENV = Path(os.environ.get("KINSKEL_BLENDER_VENV",
-                           Path(__file__).resolve().parents[1] / ".venv-blender"))
-
-
-def _has_bpy(python):
-    if not Path(python).exists():
-        return False
-    done = subprocess.run([str(python), "-c", "import bpy"], capture_output=True, timeout=300)
-    return done.returncode == 0
 
 
 @pytest.fixture(scope="module")
 def blender():
-    python = VENV / "bin" / "python"
-    if _has_bpy(python):
-        return python
-    if sys.version_info[:2] != (3, 11):
-        reason = f"bpy on PyPI needs Python 3.11, this is {sys.version.split()[0]}"
-    else:
-        steps = [[sys.executable, "-m", "venv", str(VENV)],
-                 [str(python), "-m", "pip", "install", "-q", "bpy"]]
-        reason = None
-        for step in steps:
-            done = subprocess.run(step, capture_output=True, text=True, timeout=1800)
-            if done.returncode != 0:
-                reason = f"could not install bpy: {done.stderr.strip().splitlines()[-1:]}"
-                break
-        if reason is None and _has_bpy(python):
-            return python
-        reason = reason or "bpy installed but does not import"
+    if has_bpy():
+        return PYTHON
+    reason = install_bpy()
+    if reason is None:
+        return PYTHON
     if os.environ.get("KINSKEL_REQUIRE_BLENDER") == "1":
         pytest.fail(reason)
     pytest.skip(reason)
@@ -101,17 +76,8 @@ def _usdskel_points(path, time):
     return np.array(points, dtype=np.float64), joints, influencing, meters
 
 
-def _blender_objects(blender, path, frame, folder):
-    """What Blender made of a USD file, at a frame (see blender_dump.py)."""
-    out = folder / "blender.json"
-    done = subprocess.run([str(blender), str(DUMP), str(path), str(out), str(frame)],
-                          capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stderr[-2000:]
-    return json.loads(out.read_text())["objects"]
-
-
 def test_blender_sees_the_same_armature_weights_and_pose(blender, posed, tmp_path):
-    objects = _blender_objects(blender, posed, 1, tmp_path)
+    objects = blender_objects(blender, posed, 1, tmp_path)
     theirs, joints, influencing, meters = _usdskel_points(posed, 1)
     armature = next(o for o in objects.values() if o["type"] == "ARMATURE")
     assert sorted(armature["bones"]) == sorted(joints)
@@ -124,10 +90,40 @@ def test_blender_sees_the_same_armature_weights_and_pose(blender, posed, tmp_pat
 
 
 def test_blender_plays_the_retargeted_motion_as_usdskel_does(blender, walking, tmp_path):
-    objects = _blender_objects(blender, walking, 7, tmp_path)
+    objects = blender_objects(blender, walking, 7, tmp_path)
     armature = next(o for o in objects.values() if o["type"] == "ARMATURE")
     assert armature["action"]  # the SkelAnimation became an action
     theirs, _, _, meters = _usdskel_points(walking, 7)
     height = np.ptp(theirs[:, 1])
     blender_points = np.array(objects["Body"]["points"]) / meters
     assert np.abs(blender_points - theirs @ Y_UP_TO_Z_UP.T).max() <= 1e-4 * height
+
+
+@pytest.fixture(scope="module")
+def makehuman_rigged(tmp_path_factory):
+    from realdata import import_makehuman_asset
+
+    folder = tmp_path_factory.mktemp("blender_makehuman")
+    asset, _ = import_makehuman_asset(folder)
+    assert main(["--quiet", "rig", str(asset), "-o", str(folder / "rigged.usda")]) == 0
+    return folder / "rigged.usda"
+
+
+def test_heat_weights_are_blenders_automatic_weights_at_knees_and_elbows(
+        blender, makehuman_rigged, tmp_path):
+    # Blender weights the same mesh on the same (imported) armature with its own bone heat
+    name, points, joints, ours = bound_mesh(makehuman_rigged)
+    objects = blender_objects(blender, makehuman_rigged, 1, tmp_path, automatic_weights=True)
+    theirs = group_weights(objects[name], joints)
+    assert (theirs.sum(axis=1) > 0).all()
+    height = np.ptp(points[:, 1])
+    leaf = [j.split("/")[-1] for j in joints]
+    stage = Usd.Stage.Open(str(makehuman_rigged))
+    skeleton = next(UsdSkel.Skeleton(p) for p in stage.Traverse() if p.IsA(UsdSkel.Skeleton))
+    rest = np.array(skeleton.GetBindTransformsAttr().Get())
+    for joint in BENDS:
+        centre = rest[leaf.index(joint)][3, :3]  # USD matrices are row-major, translation last
+        near = np.linalg.norm(points - centre, axis=1) < 0.08 * height
+        same, apart = agreement(ours, theirs, near)
+        assert same >= 0.95, (joint, same)  # the same dominant bone (measured 96.7-99.5 %)
+        assert apart <= 0.05, (joint, apart)  # nearly the same blend (measured 0.007-0.031)

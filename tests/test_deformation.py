@@ -2,8 +2,9 @@
 
 Figures for every body are printed by benchmarks/bench_weights.py. Measured there: rigid
 weights stretch the edges at the joint 2-10 times their length (the mesh tears open at the
-crease), heat weights never double an edge; heat weights lose 0.15-0.6 % of the body's
-volume at a 90 degree bend (the collapse of linear blend skinning), rigid ones change it by
+crease), heat weights at most 1.4 times (Blender's Automatic Weights on the same skeleton:
+0.6-1.3, ``--blender``); heat weights lose 0.04-0.3 % of the body's volume at a 90 degree
+bend (the collapse of linear blend skinning; Blender's 0.03-0.3 %), rigid ones change it by
 0.01-0.15 % only because stretched and interpenetrating parts cancel.
 """
 import warnings
@@ -35,7 +36,7 @@ def test_heat_weights_do_not_tear_and_nothing_flies_off(rigs, joint):
     mesh, by_kind = rigs
     figures, apart = deformation(mesh, by_kind, joint)
     heat, rigid = figures["heat"], figures["rigid"]
-    assert heat[2] < 1.0  # no edge near the joint stretched to twice its length
+    assert heat[2] < 1.5  # no edge near the joint stretched to 2.5 times its length
     assert rigid[2] > 2 * heat[2]  # rigid weights tear the crease open
-    assert heat[3] < 0.01  # the body keeps 99 % of its volume
+    assert heat[3] < 0.005  # the body keeps 99.5 % of its volume
     assert apart < 0.10  # no point more than 10 % of the height from its rigid place

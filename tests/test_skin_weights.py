@@ -150,3 +150,38 @@ def test_robot_of_loose_open_parts_gets_weights_everywhere():
     wrong = _cross_side(np.asarray(loaded.vertices), truth, parents_by_name, names,
                         indices[surface.point_vertex], weights[surface.point_vertex])
     assert wrong.sum() == 0
+
+
+def test_normals_point_outwards_whichever_way_the_faces_are_wound():
+    from kinskel_usd.geometry.bone_heat import outward_normals
+    from shapes import capped_cylinder
+
+    points, triangles = capped_cylinder()
+    side = (points[:, 1] > 0.5) & (points[:, 1] < 9.5)  # the wall, away from the caps
+    radial = points[side] * [1, 0, 1]
+    for wound in (triangles, triangles[:, ::-1]):
+        normals = outward_normals(points, wound)
+        assert (np.einsum("ij,ij->i", normals[side], radial) > 0.9).all()
+    half = triangles.copy()
+    half[::2] = half[::2, ::-1]  # every other triangle turned over: normals mean nothing
+    assert outward_normals(points, half) is None
+
+
+def test_a_bone_behind_the_surface_is_farther_than_its_distance():
+    from kinskel_usd.geometry.bone_heat import Bones, facing_distances
+
+    bones = Bones(np.array([[0.0, 0, 0], [2.0, 0, 0]]), np.array([[0.0, 1, 0], [2.0, 1, 0]]),
+                  np.array([0, 1]))
+    point = np.array([[1.0, 0.5, 0]])  # halfway between the bones, its normal towards bone 1
+    distance, _ = facing_distances(point, np.array([[1.0, 0, 0]]), bones)
+    assert distance[0, 0] == pytest.approx(1 / (0.5 * 2.001))  # normal points away: ~ its distance
+    assert distance[0, 1] > 1000  # normal points at the bone: as good as out of reach
+
+
+def test_faint_heat_is_dropped_and_faded_in_as_blender_does():
+    from kinskel_usd.geometry.bone_heat import faded
+
+    heat = np.array([[0.9, 0.06, 0.04, 0.02], [0.02, 0.01, 0.0, 0.0]])
+    out = faded(heat)
+    assert out[0].tolist() == pytest.approx([0.9, 0.06, 0.03, 0.0])
+    assert out[1].tolist() == pytest.approx([0.02, 0.01, 0.0, 0.0])  # all faint: kept

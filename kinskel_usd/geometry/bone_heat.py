@@ -7,6 +7,18 @@ cotangent Laplacian, ``H_jj = c / d_j^2`` with d_j the distance from vertex j to
 term is dimensionless, so the weights do not depend on the mesh's units. All bones share
 one factorisation. Every vertex has a nearest bone (visible or, failing that, nearest), so
 loose parts (an eyeball, a belt, a robot's plates) get weights too.
+
+Three details follow Blender's implementation (``heat_bone_weighting`` in its
+meshlaplacian.cc), so that the weights are the first pass riggers know: the distance to a
+bone grows where the vertex's normal does not point away from it (``d / ((cos + 1.001) / 2)``),
+so a crease or the inside of the other thigh does not pick the wrong bone; its system
+amounts to c = 4 in the form above (it scales each Laplacian row by 1 / (2 a) with a vertex
+area a that is twice the Voronoi area); heat under 0.025 is dropped and heat up to 0.05
+faded in. Measured on the four MakeHuman bodies and Cesium Man with the skeletons kinskel
+rigs (``benchmarks/bench_weights.py --blender``): the dominant joint is Blender's at 94-100 %
+of the vertices around the knees and elbows, and the weights there differ from Blender's
+Automatic Weights by 0.001-0.07 (half the L1 distance; on the base body 0.10 at the knee
+with c = 1, plain distances and no fade, 0.007 now). Unlike Blender's, they do not depend on the mesh's size.
 """
 from __future__ import annotations
 
@@ -16,10 +28,13 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .laplacian import cotangent_laplacian, one_ring_areas
+from scipy.sparse.csgraph import connected_components
 
-#: c in H_jj = c / d_j^2 (Baran & Popovic use 1).
-HEAT = 1.0
+from .laplacian import cotangent_laplacian, one_ring_areas
+from .surface import enclosed_volume, vertex_normals
+
+#: c in H_jj = c / d_j^2 (Baran & Popovic use 1; Blender's solve amounts to 4).
+HEAT = 4.0
 #: Points sampled along the path from a vertex to a bone to test that it stays inside.
 VISIBILITY_SAMPLES = 8
 #: Bones, nearest first, tried for visibility before falling back to the nearest.
@@ -28,6 +43,8 @@ VISIBILITY_CANDIDATES = 4
 TIE = 1e-9
 #: Influences below this are dropped before normalising.
 MIN_WEIGHT = 1e-4
+#: Heat below the first is dropped, heat between the two fades in (Blender's limits).
+FADE = (0.025, 0.05)
 
 
 @dataclass(frozen=True)
@@ -81,7 +98,43 @@ def segment_distances(points, bones):
     return np.linalg.norm(points[:, None] - closest, axis=2), closest
 
 
-def nearest_visible_bone(points, bones, inside=None):
+#: Fraction of edges two triangles run along the same way above which the winding, and so
+#: every normal, is taken to be unreliable.
+MISWOUND = 0.01
+
+
+def outward_normals(vertices, triangles):
+    """Unit vertex normals, turned outwards part by part (a part whose triangles enclose a
+    negative volume is taken to be wound inwards); None where the triangles are not wound
+    consistently (more than ``MISWOUND`` of the edges run the same way in both triangles)."""
+    n = len(vertices)
+    directed = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
+    keys, counts = np.unique(directed[:, 0] * n + directed[:, 1], return_counts=True)
+    if (counts > 1).sum() > MISWOUND * len(keys):
+        return None
+    normals = vertex_normals(vertices, triangles)
+    edges = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]]])
+    graph = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    _, part = connected_components(graph, directed=False)
+    triangle_part = part[triangles[:, 0]]
+    for label in np.unique(triangle_part):
+        mine = triangles[triangle_part == label]
+        corners = np.unique(mine)
+        if enclosed_volume(vertices - vertices[corners].mean(axis=0), mine) < 0:
+            normals[corners] *= -1
+    return normals
+
+
+def facing_distances(points, normals, bones):
+    """Distances to every bone, grown where a point's normal does not point away from the
+    bone (Blender's rule: ``d / ((cos + 1.001) / 2)``), and the closest points."""
+    distance, closest = segment_distances(points, bones)
+    away = points[:, None] - closest
+    cosine = np.einsum("nbk,nk->nb", away, normals) / np.maximum(distance, 1e-300)
+    return distance / (0.5 * (cosine + 1.001)), closest
+
+
+def nearest_visible_bone(points, bones, inside=None, normals=None):
     """For every point, its nearest bone whose closest point it sees through the body.
 
     Parameters
@@ -90,6 +143,8 @@ def nearest_visible_bone(points, bones, inside=None):
     bones : Bones
     inside : InsideGrid, optional
         Without it (open surfaces), every bone counts as visible.
+    normals : (n, 3) float64 ndarray, optional
+        Outward unit normals; with them, distances are :func:`facing_distances`.
 
     Returns
     -------
@@ -98,7 +153,10 @@ def nearest_visible_bone(points, bones, inside=None):
     visible : (n,) bool ndarray
         False where no candidate was visible and the nearest was taken.
     """
-    distance, closest = segment_distances(points, bones)
+    if normals is None:
+        distance, closest = segment_distances(points, bones)
+    else:
+        distance, closest = facing_distances(points, normals, bones)
     # a point behind a joint is equally near both bones that meet there: settle such ties
     # the same way at any scale (by bone order), not by rounding noise
     size = float(np.linalg.norm(np.ptp(points, axis=0))) or 1.0
@@ -154,7 +212,8 @@ def bone_heat_weights(vertices, triangles, bones, joint_count, *, inside=None, m
     """
     vertices = np.asarray(vertices, dtype=np.float64)
     n = len(vertices)
-    bone, distance, visible = nearest_visible_bone(vertices, bones, inside)
+    normals = outward_normals(vertices, triangles)
+    bone, distance, visible = nearest_visible_bone(vertices, bones, inside, normals)
     size = float(np.linalg.norm(np.ptp(vertices, axis=0)))
     distance = np.maximum(distance, 1e-6 * size)
     heat = HEAT / distance ** 2
@@ -171,7 +230,19 @@ def bone_heat_weights(vertices, triangles, bones, joint_count, *, inside=None, m
     np.add.at(per_joint.T, bones.drivers, per_bone.T)
     cold = np.clip(per_joint, 0, None).sum(axis=1) <= 0  # nothing reached: follow the nearest
     per_joint[cold, bones.drivers[bone[cold]]] = 1.0
-    return (*top_influences(per_joint, max_influences), int((~visible).sum()))
+    return (*top_influences(faded(per_joint), max_influences), int((~visible).sum()))
+
+
+def faded(heat):
+    """Heat under ``FADE[0]`` dropped, heat from ``FADE[0]`` to ``FADE[1]`` faded in linearly
+    (from 0 to ``FADE[1]``), so no vertex keeps a trace of a distant bone; a vertex whose
+    heat is all that small keeps it (it still needs a bone)."""
+    low, high = FADE
+    heat = np.clip(heat, 0.0, None)
+    out = np.where(heat >= high, heat, np.where(heat > low, (heat - low) / (high - low) * high, 0.0))
+    empty = out.max(axis=1) <= 0
+    out[empty] = heat[empty]
+    return out
 
 
 def top_influences(per_joint, count):
