@@ -6,8 +6,9 @@ For the 13k-vertex MakeHuman body with 19 joints: median time of the heat weight
 (target <= 1.0 s). For every MakeHuman body, Cesium Man and the generated humanoid: each
 knee and elbow bent by 90 degrees with heat and with rigid weights, over the vertices within
 8 % of the height from the joint: |change of edge length| / length (median, 95th
-percentile, maximum), the change of the closed mesh's volume, and how far heat-skinned
-points end up from rigid-skinned ones.
+percentile, maximum), the change of the closed mesh's volume, the volume it covers twice
+near the joint (one part gone into another; both as fractions of the body's volume), and
+how far heat-skinned points end up from rigid-skinned ones.
 
 With --blender (needs bpy in .venv-blender, which the Blender test installs): every body is
 rigged to a USD file, Blender imports it and weights the mesh again with its own Automatic
@@ -48,7 +49,8 @@ def _bodies():
 
 
 def _figures(figures):
-    return f"{figures[0]:.3f} / {figures[1]:.3f} / {figures[2]:5.2f}, dV {figures[3]:.4f}"
+    return (f"{figures[0]:.3f} / {figures[1]:.3f} / {figures[2]:5.2f}, dV {figures[3]:.4f}, "
+            f"twice {figures[4]:.5f}")
 
 
 def compare_with_blender():
@@ -59,7 +61,7 @@ def compare_with_blender():
         sys.exit(f"no bpy at {PYTHON}: run tests/test_blender.py once (it installs it)")
     print("Blender's Automatic Weights on the same armature; around each joint (8 % of the "
           "height): dominant joint agreement, half L1 distance; bend figures |dl|/l median / "
-          "p95 / max, |dV|/V")
+          "p95 / max, |dV|/V, volume covered twice / V")
     # Blender's bone heat degrades at small sizes: give every body its real size in metres
     for name, meters_per_unit in (("mh_base_neutral", 0.1), ("mh_male_young_average", 0.1),
                                   ("mh_female_young_average", 0.1),
@@ -126,16 +128,15 @@ def main():
     print(f"  median {statistics.median(timings):.3f} s over {args.runs} runs (target <= 1.0 s); "
           f"{(result.weights.weights > 0).sum(axis=1).mean():.2f} influences per vertex")
     print("90 degree bends, vertices within 8 % of the height of the joint: "
-          "|dl|/l median / p95 / max, |dV|/V; heat vs rigid")
+          "|dl|/l median / p95 / max, |dV|/V, volume covered twice / V; heat vs rigid")
     for name, mesh, found in _bodies():
         rigs = {kind: rig_mesh(mesh, found, options=RigOptions(weights=kind))
                 for kind in ("heat", "rigid")}
         for joint in BENDS:
             figures, apart = deformation(mesh, rigs, joint)
             h, r = figures["heat"], figures["rigid"]
-            print(f"  {name:25s} {joint:13s} heat {h[0]:.3f} / {h[1]:.3f} / {h[2]:6.2f}, dV {h[3]:.4f}"
-                  f" | rigid {r[0]:.3f} / {r[1]:.3f} / {r[2]:6.2f}, dV {r[3]:.4f}"
-                  f" | heat-rigid max {100 * apart:.1f} % of height")
+            print(f"  {name:25s} {joint:13s} heat {_figures(h)} | rigid {_figures(r)}"
+                  f" | apart {100 * apart:.1f} % of height")
 
 
 if __name__ == "__main__":

@@ -11,8 +11,9 @@ BENDS = ("LeftLeg", "RightLeg", "LeftForeArm", "RightForeArm")
 def deformation(mesh, rigs, joint, radius=0.08):
     """Bend ``joint`` by 90 degrees about its X axis with each rig of ``rigs`` (kind -> MeshRig).
 
-    Returns ``({kind: (median, p95, max of |dl|/l near the joint, |dV|/V)}, max distance
-    between heat- and rigid-skinned points as a fraction of the height)``.
+    Returns ``({kind: (median, p95, max of |dl|/l near the joint, |dV|/V, volume covered
+    twice near the joint / V)}, max distance between heat- and rigid-skinned points as a
+    fraction of the height)``.
     """
     points = mesh.points
     triangles, _ = triangulate(mesh.face_counts, mesh.face_indices)
@@ -30,8 +31,10 @@ def deformation(mesh, rigs, joint, radius=0.08):
         before = np.linalg.norm(points[local[:, 0]] - points[local[:, 1]], axis=1)
         after = np.linalg.norm(moved[local[:, 0]] - moved[local[:, 1]], axis=1)
         change = np.abs(after - before) / before
-        volume = abs(enclosed_volume(moved, triangles) / enclosed_volume(points, triangles) - 1)
-        figures[kind] = (np.median(change), np.percentile(change, 95), change.max(), volume)
+        rest_volume = enclosed_volume(points, triangles)
+        volume = abs(enclosed_volume(moved, triangles) / rest_volume - 1)
+        twice = covered_twice(moved, triangles, centre, radius * height) / rest_volume
+        figures[kind] = (np.median(change), np.percentile(change, 95), change.max(), volume, twice)
         skinned[kind] = moved
     apart = np.linalg.norm(skinned["heat"] - skinned["rigid"], axis=1).max() / height
     return figures, apart
@@ -50,3 +53,36 @@ def agreement(ours, theirs, near):
     and the mean of half the L1 distance between the two weightings (0 same, 1 disjoint)."""
     same = ours[near].argmax(axis=1) == theirs[near].argmax(axis=1)
     return float(same.mean()), float(0.5 * np.abs(ours[near] - theirs[near]).sum(axis=1).mean())
+
+
+def covered_twice(points, triangles, centre, half, cells=50):
+    """Volume, in a cube of half-width ``half`` about ``centre``, that a closed surface
+    covers at least twice (winding number >= 2): where one part of a posed body has gone
+    into another. The signed volume cannot see it: the part inside counts twice there.
+
+    Winding numbers come from signed crossings along lines parallel to +Z through a grid of
+    ``cells`` x ``cells`` x ``cells`` sample points (offset so no line meets a vertex).
+    """
+    step = 2 * half / cells
+    offsets = (np.arange(cells) + 0.5 + 0.0183) * step - half
+    xs, ys, zs = centre[0] + offsets, centre[1] + offsets, centre[2] + offsets
+    a, b, c = (points[triangles[:, k]] for k in range(3))
+    up = np.sign(np.cross(b - a, c - a)[:, 2])
+    low, high = np.minimum(np.minimum(a, b), c), np.maximum(np.maximum(a, b), c)
+    count = 0
+    for x in xs:
+        for y in ys:
+            near = (low[:, 0] <= x) & (high[:, 0] >= x) & (low[:, 1] <= y) & (high[:, 1] >= y)
+            if not near.any():
+                continue
+            pa, pb, pc = a[near], b[near], c[near]
+            e1, e2, to = pb[:, :2] - pa[:, :2], pc[:, :2] - pa[:, :2], np.array([x, y]) - pa[:, :2]
+            det = e1[:, 0] * e2[:, 1] - e2[:, 0] * e1[:, 1]
+            det = np.where(det == 0, np.inf, det)
+            u = (to[:, 0] * e2[:, 1] - e2[:, 0] * to[:, 1]) / det
+            v = (e1[:, 0] * to[:, 1] - to[:, 0] * e1[:, 1]) / det
+            hit = (u >= 0) & (v >= 0) & (u + v <= 1)
+            z = pa[hit, 2] + u[hit] * (pb[hit, 2] - pa[hit, 2]) + v[hit] * (pc[hit, 2] - pa[hit, 2])
+            winding = (up[near][hit][None, :] * (z[None, :] > zs[:, None])).sum(axis=1)
+            count += int((winding >= 2).sum())
+    return count * step ** 3
