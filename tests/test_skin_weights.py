@@ -15,7 +15,7 @@ from kinskel_usd.options import RigOptions
 from kinskel_usd.rigging import rig_mesh
 from realdata import BODIES, MESHES, body, clicked_markers, need_data
 
-RIGGED = ("mh_base_neutral", "mh_female_young_athletic", "cesium_man", "rigged_figure")
+RIGGED = tuple(BODIES)  # every body of ../shared/data/meshes (the robot has its own test)
 
 
 def _check_layout(indices, weights, joint_count, max_influences=4):
