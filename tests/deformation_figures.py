@@ -1,6 +1,7 @@
 """How a skinned body deforms when a joint bends (used by tests and benchmarks)."""
 import numpy as np
 
+from kinskel_usd.geometry.inside import height_over_column
 from kinskel_usd.geometry.skinning import linear_blend_skinning
 from kinskel_usd.geometry.surface import enclosed_volume, triangulate, unique_edges
 from kinskel_usd.motion.pose import turned_pose
@@ -66,23 +67,19 @@ def covered_twice(points, triangles, centre, half, cells=50):
     step = 2 * half / cells
     offsets = (np.arange(cells) + 0.5 + 0.0183) * step - half
     xs, ys, zs = centre[0] + offsets, centre[1] + offsets, centre[2] + offsets
-    a, b, c = (points[triangles[:, k]] for k in range(3))
-    up = np.sign(np.cross(b - a, c - a)[:, 2])
-    low, high = np.minimum(np.minimum(a, b), c), np.maximum(np.maximum(a, b), c)
+    corners = points[triangles]
+    normal_z = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])[:, 2]
+    low, high = corners[:, :, :2].min(axis=1), corners[:, :, :2].max(axis=1)
     count = 0
     for x in xs:
         for y in ys:
-            near = (low[:, 0] <= x) & (high[:, 0] >= x) & (low[:, 1] <= y) & (high[:, 1] >= y)
-            if not near.any():
-                continue
-            pa, pb, pc = a[near], b[near], c[near]
-            e1, e2, to = pb[:, :2] - pa[:, :2], pc[:, :2] - pa[:, :2], np.array([x, y]) - pa[:, :2]
-            det = e1[:, 0] * e2[:, 1] - e2[:, 0] * e1[:, 1]
-            det = np.where(det == 0, np.inf, det)
-            u = (to[:, 0] * e2[:, 1] - e2[:, 0] * to[:, 1]) / det
-            v = (e1[:, 0] * to[:, 1] - to[:, 0] * e1[:, 1]) / det
-            hit = (u >= 0) & (v >= 0) & (u + v <= 1)
-            z = pa[hit, 2] + u[hit] * (pb[hit, 2] - pa[hit, 2]) + v[hit] * (pc[hit, 2] - pa[hit, 2])
-            winding = (up[near][hit][None, :] * (z[None, :] > zs[:, None])).sum(axis=1)
+            near = np.flatnonzero((low[:, 0] <= x) & (high[:, 0] >= x)
+                                  & (low[:, 1] <= y) & (high[:, 1] >= y))
+            z = height_over_column(corners[near, :, :2], corners[near, :, 2],
+                                   np.full(len(near), x), np.full(len(near), y))
+            hit = np.isfinite(z)
+            # leaving through an upward face adds one turn about the point below it
+            up = np.sign(normal_z[near[hit]])
+            winding = (up[None, :] * (z[hit][None, :] > zs[:, None])).sum(axis=1)
             count += int((winding >= 2).sum())
     return count * step ** 3

@@ -39,7 +39,7 @@ class InsideGrid:
             for dy in range(int(span[:, 1].max(initial=0))):
                 which = np.flatnonzero((dx < span[:, 0]) & (dy < span[:, 1]))
                 cx, cy = col_lo[which, 0] + dx, col_lo[which, 1] + dy
-                z = _height_over(xy[which], corners[which, :, 2], cx, cy)
+                z = height_over_column(xy[which], corners[which, :, 2], cx, cy)
                 hit = np.isfinite(z)
                 k = np.ceil((z[hit] - self.origin[2]) / self.cell - 0.5).astype(int)
                 k = np.clip(k, 0, self.shape[2] - 1)
@@ -53,8 +53,11 @@ class InsideGrid:
         return self.inside[index[..., 0], index[..., 1], index[..., 2]]
 
 
-def _height_over(xy, z, cx, cy):
-    """Height of each triangle over the column centre (cx, cy), NaN where it misses."""
+def height_over_column(xy, z, cx, cy):
+    """Height of each triangle over its column centre ``(cx[k], cy[k])``, NaN where it misses.
+
+    ``xy`` is ``(t, 3, 2)``: the triangles' corners seen from above; ``z`` is ``(t, 3)``.
+    """
     a, b, c = xy[:, 0], xy[:, 1], xy[:, 2]
     p = np.stack([cx, cy], axis=1).astype(np.float64)
     v0, v1, v2 = b - a, c - a, p - a
