@@ -27,7 +27,6 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-
 from scipy.sparse.csgraph import connected_components
 
 from .laplacian import cotangent_laplacian, one_ring_areas
@@ -45,6 +44,9 @@ TIE = 1e-9
 MIN_WEIGHT = 1e-4
 #: Heat below the first is dropped, heat between the two fades in (Blender's limits).
 FADE = (0.025, 0.05)
+#: Fraction of edges two triangles run along the same way above which the winding, and so
+#: every normal, is taken to be unreliable.
+MISWOUND = 0.01
 
 
 @dataclass(frozen=True)
@@ -96,11 +98,6 @@ def segment_distances(points, bones):
     t = np.clip(np.einsum("nbk,bk->nb", points[:, None] - bones.starts[None], axis) / length2, 0, 1)
     closest = bones.starts[None] + t[..., None] * axis[None]
     return np.linalg.norm(points[:, None] - closest, axis=2), closest
-
-
-#: Fraction of edges two triangles run along the same way above which the winding, and so
-#: every normal, is taken to be unreliable.
-MISWOUND = 0.01
 
 
 def outward_normals(vertices, triangles):
