@@ -20,6 +20,7 @@ def deformation(mesh, rigs, joint, radius=0.08):
     triangles, _ = triangulate(mesh.face_counts, mesh.face_indices)
     edges = unique_edges(triangles)
     height = np.ptp(points[:, 1])
+    rest_volume = enclosed_volume(points, triangles)
     figures, skinned = {}, {}
     for kind, rig in rigs.items():
         skeleton = rig.skeleton
@@ -32,7 +33,6 @@ def deformation(mesh, rigs, joint, radius=0.08):
         before = np.linalg.norm(points[local[:, 0]] - points[local[:, 1]], axis=1)
         after = np.linalg.norm(moved[local[:, 0]] - moved[local[:, 1]], axis=1)
         change = np.abs(after - before) / before
-        rest_volume = enclosed_volume(points, triangles)
         volume = abs(enclosed_volume(moved, triangles) / rest_volume - 1)
         twice = covered_twice(moved, triangles, centre, radius * height) / rest_volume
         figures[kind] = (np.median(change), np.percentile(change, 95), change.max(), volume, twice)
