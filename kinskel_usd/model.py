@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import BadInputError
+from .skeleton_tree import checked_parents, local_from_world
 
 
 def _points(name, value):
@@ -119,25 +120,54 @@ class Skeleton:
     parents: np.ndarray
     bind_transforms: np.ndarray
 
+    def __post_init__(self):
+        names = tuple(str(n) for n in self.names)
+        if not names:
+            raise BadInputError("skeleton: no joints")
+        parents = checked_parents(self.parents, len(names), name="skeleton")
+        binds = np.array(self.bind_transforms, dtype=np.float64, copy=True)
+        if binds.shape != (len(names), 4, 4):
+            raise BadInputError(f"skeleton: bind transforms must be ({len(names)}, 4, 4), "
+                                f"got {binds.shape}")
+        if not np.isfinite(binds).all():
+            raise BadInputError("skeleton: a bind transform is not finite")
+        object.__setattr__(self, "names", names)
+        object.__setattr__(self, "parents", parents)
+        object.__setattr__(self, "bind_transforms", binds)
+
     @property
     def positions(self):
         return self.bind_transforms[:, :3, 3]
 
     def local_transforms(self):
         """Joint-to-parent matrices of the bind pose, ``(k, 4, 4)``."""
-        local = self.bind_transforms.copy()
-        for j, p in enumerate(self.parents):
-            if p >= 0:
-                local[j] = np.linalg.inv(self.bind_transforms[p]) @ self.bind_transforms[j]
-        return local
+        return local_from_world(self.bind_transforms, self.parents)
 
 
 @dataclass(frozen=True)
 class SkinWeights:
-    """Joint influences per point: ``indices`` and ``weights``, both ``(n, k)``."""
+    """Joint influences per point: ``indices`` and ``weights``, both ``(n, k)``.
+
+    Indices are joint indices (``>= 0``); weights are finite and ``>= 0``.
+    """
 
     indices: np.ndarray
     weights: np.ndarray
+
+    def __post_init__(self):
+        indices = np.asarray(self.indices)
+        weights = np.asarray(self.weights, dtype=np.float64)
+        if indices.ndim != 2 or indices.shape != weights.shape:
+            raise BadInputError(f"skin weights: indices {indices.shape} and weights "
+                                f"{weights.shape} must both be (points, influences)")
+        if indices.size and not np.issubdtype(indices.dtype, np.integer):
+            raise BadInputError(f"skin weights: indices must be integers, got {indices.dtype}")
+        if indices.size and indices.min() < 0:
+            raise BadInputError("skin weights: a joint index is negative")
+        if not np.isfinite(weights).all() or (weights < 0).any():
+            raise BadInputError("skin weights: a weight is negative or not finite")
+        object.__setattr__(self, "indices", indices.astype(np.int64))
+        object.__setattr__(self, "weights", weights)
 
 
 @dataclass

@@ -22,7 +22,8 @@ from .geometry.correspondence import place_joints
 from .geometry.frames import joint_frames
 from .geometry.inside import InsideGrid
 from .geometry.skeleton_graph import (cluster_links, connect_components, joint_clusters,
-                                      joint_tree, root_joint, topological_order)
+                                      joint_tree, root_joint)
+from .skeleton_tree import reindexed, topological_order
 from .geometry.skinning import rigid_weights
 from .geometry.surface import prepare_surface
 from .model import Markers, PolygonMesh, RigReport, Skeleton, SkinWeights
@@ -175,7 +176,7 @@ def rig_mesh(mesh, markers, *, up=(0.0, 1.0, 0.0), options=None, progress=None):
     # reorder parents before children and return to input units
     new_index = np.empty(len(order), dtype=np.int64)
     new_index[order] = np.arange(len(order))
-    ordered_parents = np.array([new_index[parents[j]] if parents[j] >= 0 else -1 for j in order])
+    ordered_parents = reindexed(parents, order)
     world = frames[order].copy()
     world[:, :3, 3] = surface.to_input_units(world[:, :3, 3])
     names = tuple(naming.unique_identifiers([markers.names[j] for j in order]))

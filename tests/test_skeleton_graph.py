@@ -5,8 +5,8 @@ from scipy.sparse.csgraph import connected_components
 from kinskel_usd.geometry.contraction import contract
 from kinskel_usd.geometry.correspondence import place_joints
 from kinskel_usd.geometry.skeleton_graph import (cluster_links, connect_components,
-                                                 joint_clusters, joint_tree, root_joint,
-                                                 topological_order)
+                                                 joint_clusters, joint_tree, root_joint)
+from kinskel_usd.skeleton_tree import topological_order
 from kinskel_usd.geometry.surface import triangulate, unique_edges
 from kinskel_usd.sample import sample_humanoid
 

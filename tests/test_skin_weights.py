@@ -8,7 +8,7 @@ import pytest
 from kinskel_usd import naming
 from kinskel_usd.geometry.bone_heat import bone_heat_weights, segment_distances, skeleton_bones
 from kinskel_usd.geometry.frames import joint_frames
-from kinskel_usd.geometry.skeleton_graph import topological_order
+from kinskel_usd.skeleton_tree import topological_order
 from kinskel_usd.geometry.surface import prepare_surface
 from kinskel_usd.model import Markers, PolygonMesh
 from kinskel_usd.options import RigOptions

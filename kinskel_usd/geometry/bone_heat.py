@@ -29,6 +29,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import connected_components
 
+from ..skeleton_tree import children_lists
 from .laplacian import cotangent_laplacian, one_ring_areas
 from .surface import enclosed_volume, vertex_normals
 
@@ -77,8 +78,7 @@ def skeleton_bones(frames, parents, leaf_lengths):
     """
     positions = frames[:, :3, 3]
     starts, ends, drivers = [], [], []
-    for j in range(len(parents)):
-        children = np.flatnonzero(parents == j)
+    for j, children in enumerate(children_lists(parents)):
         for c in children:
             if np.linalg.norm(positions[c] - positions[j]) > 0:
                 starts.append(positions[j])

@@ -11,24 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..skeleton_tree import children_lists, subtree_sizes
+
 #: Below this |cos| between a bone and the front direction, front sets the roll.
 FRONT_PARALLEL = 0.9
-
-
-def _children(parents):
-    children = [[] for _ in parents]
-    for j, p in enumerate(parents):
-        if p >= 0:
-            children[p].append(j)
-    return children
-
-
-def _subtree_sizes(parents, children, order):
-    size = np.ones(len(parents), dtype=np.int64)
-    for j in reversed(order):
-        for c in children[j]:
-            size[j] += size[c]
-    return size
 
 
 def _unit(v):
@@ -38,8 +24,8 @@ def _unit(v):
 
 def main_children(positions, parents, order):
     """The main child of every joint, or -1 for leaves."""
-    children = _children(parents)
-    size = _subtree_sizes(parents, children, order)
+    children = children_lists(parents)
+    size = subtree_sizes(parents)
     main = np.full(len(parents), -1, dtype=np.int64)
     for j in order:
         kids = [c for c in children[j] if _unit(positions[c] - positions[j]) is not None]

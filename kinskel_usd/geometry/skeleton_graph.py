@@ -160,16 +160,3 @@ def joint_tree(positions, links, root, names=None):
     parents[parents < 0] = -1
     return parents
 
-
-def topological_order(parents, root):
-    """Joint indices with every parent before its children (breadth first from the root)."""
-    children = [[] for _ in parents]
-    for j, p in enumerate(parents):
-        if p >= 0:
-            children[p].append(j)
-    order, queue = [], [root]
-    while queue:
-        j = queue.pop(0)
-        order.append(j)
-        queue.extend(children[j])
-    return np.array(order, dtype=np.int64)

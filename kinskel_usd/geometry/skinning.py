@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..skeleton_tree import children_lists
+
 
 def _point_segment_distance(points, a, b):
     ab = b - a
@@ -37,8 +39,7 @@ def rigid_weights(contracted, labels, frames, parents, *, leaf_length):
     positions = frames[:, :3, 3]
     k = len(parents)
     bones = []  # (driver, child or -1, start, end)
-    for j in range(k):
-        kids = [c for c in range(k) if parents[c] == j]
+    for j, kids in enumerate(children_lists(parents)):
         for c in kids:
             bones.append((j, c, positions[j], positions[c]))
         if not kids:

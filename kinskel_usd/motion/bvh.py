@@ -22,6 +22,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from ..errors import BadInputError
+from ..skeleton_tree import children_lists, forward_kinematics
 
 #: Frame time assumed when a file has none (CMU's 120 fps).
 DEFAULT_FRAME_TIME = 1.0 / 120.0
@@ -315,19 +316,13 @@ def local_transforms(motion, frames=None):
 
 def world_transforms(motion, frames=None):
     """Joint-to-world matrices ``(f, k, 4, 4)``."""
-    local = local_transforms(motion, frames)
-    world = local.copy()
-    for j, parent in enumerate(motion.parents):
-        if parent >= 0:
-            world[:, j] = world[:, parent] @ local[:, j]
-    return world
+    return forward_kinematics(local_transforms(motion, frames), motion.parents)
 
 
 def format_bvh(motion):
     """BVH text for a :class:`Motion` (tabs, one frame per line, six decimals)."""
     lines = ["HIERARCHY"]
-    children = {j: [c for c in range(len(motion.names)) if motion.parents[c] == j]
-                for j in range(len(motion.names))}
+    children = children_lists(motion.parents)
 
     def joint(j, depth):
         pad = "\t" * depth

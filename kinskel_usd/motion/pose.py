@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..skeleton_tree import forward_kinematics
+
 AXES = {"X": 0, "Y": 1, "Z": 2}
 
 
@@ -17,15 +19,6 @@ def axis_rotation(axis, degrees):
     rotation[i, i] = rotation[j, j] = c
     rotation[i, j], rotation[j, i] = -s, s
     return rotation
-
-
-def forward_kinematics(local, parents):
-    """Joint-to-world matrices ``(..., k, 4, 4)`` from joint-local ones (parents first)."""
-    world = np.array(local, dtype=np.float64, copy=True)
-    for j, p in enumerate(parents):
-        if p >= 0:
-            world[..., j, :, :] = world[..., p, :, :] @ local[..., j, :, :]
-    return world
 
 
 def turned_pose(skeleton, turns):

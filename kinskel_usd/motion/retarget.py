@@ -24,6 +24,7 @@ import numpy as np
 
 from .. import naming
 from ..errors import BadInputError
+from ..skeleton_tree import children_lists, local_from_world, topological_order
 from .bvh import world_transforms
 from .foot_contacts import legs_of, pin_feet
 from .joint_map import JointMap, automatic_joint_map
@@ -178,7 +179,7 @@ def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_
     world = np.tile(np.eye(4), (len(frames), count, 1, 1))
     chains = _chain_directions(motion, skeleton, mapped, source_world[frames], reference, target_ref,
                                change)
-    for k in _order(skeleton.parents):
+    for k in topological_order(skeleton.parents):
         parent = skeleton.parents[k]
         if k in mapped:
             m = mapped[k]
@@ -202,11 +203,7 @@ def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_
         world, pinned = pin_feet(world, skeleton.parents, legs, up=up, fps=float(fps or motion.fps),
                                  height=body_height)
         feet = {target_names[ankle]: info for ankle, info in pinned.items()}
-    local = world.copy()
-    for k in range(count):
-        parent = skeleton.parents[k]
-        if parent >= 0:
-            local[:, k] = np.linalg.inv(world[:, parent]) @ world[:, k]
+    local = local_from_world(world, skeleton.parents)
     report = {
         "source_frames": int(motion.frames), "frames": int(len(frames)),
         "reference_frame": int(reference_frame), "reference_dropped": bool(drop and reference_frame == 0),
@@ -299,16 +296,6 @@ def _along(track, fractions, at):
     return track[:, i] + t * (track[:, i + 1] - track[:, i])
 
 
-def _order(parents):
-    from ..geometry.skeleton_graph import topological_order
-
-    roots = np.flatnonzero(np.asarray(parents) < 0)
-    order = []
-    for r in roots:
-        order.extend(topological_order(parents, int(r)).tolist())
-    return order
-
-
 def _ref_local(target_ref, parents, k):
     parent = parents[k]
     return target_ref[parent, :3, :3].T @ target_ref[k, :3, :3]
@@ -319,9 +306,9 @@ def _reference_pose(skeleton, mapped, reference, change):
     parents = skeleton.parents
     bind = skeleton.bind_transforms
     local = skeleton.local_transforms()
-    children = {k: [c for c in range(len(parents)) if parents[c] == k] for k in range(len(parents))}
+    children = children_lists(parents)
     pose = bind.copy()
-    for k in _order(parents):
+    for k in topological_order(parents):
         parent = parents[k]
         if parent >= 0:
             pose[k] = pose[parent] @ local[k]

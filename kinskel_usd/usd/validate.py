@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 from pxr import Sdf, Tf, Usd, UsdGeom, UsdSkel, UsdValidation
 
+from ..skeleton_tree import forward_kinematics
 from .convert import matrix_from_usd
 
 #: Joint weights of a point may sum to 1 within this.
@@ -110,11 +111,7 @@ def _skeleton(prim):
         out.append(Problem("error", path, f"{int((det <= 0).sum())} bind matrices are mirrored or "
                                           "singular (Blender drops the animation)"))
     topology = UsdSkel.Topology(joints)
-    world = rest.copy()
-    for j in range(len(joints)):
-        parent = topology.GetParent(j)
-        if parent >= 0:
-            world[j] = world[parent] @ rest[j]
+    world = forward_kinematics(rest, [topology.GetParent(j) for j in range(len(joints))])
     if np.abs(world - bind).max() > REST_BIND_TOLERANCE * max(1.0, np.abs(bind[:, :3, 3]).max()):
         out.append(Problem("warning", path, "restTransforms do not compose to bindTransforms "
                                             "(the rest pose is not the bind pose)"))

@@ -15,6 +15,7 @@ import numpy as np
 from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel, Vt
 
 from ..errors import BadInputError
+from ..skeleton_tree import local_from_world
 from .convert import matrices_to_usd, matrix_from_usd, matrix_to_usd, transform_points
 from .read import world_matrix
 
@@ -104,10 +105,7 @@ def write_rig(stage, mesh_prim, skeleton, weights, *, others=()):
 
     skel = UsdSkel.Skeleton.Define(stage, _free_child_path(root, "Skel"))
     bind = to_skeleton @ skeleton.bind_transforms
-    local = bind.copy()
-    for j, p in enumerate(skeleton.parents):
-        if p >= 0:
-            local[j] = np.linalg.inv(bind[p]) @ bind[j]
+    local = local_from_world(bind, skeleton.parents)
     skel.CreateJointsAttr(Vt.TokenArray(joint_paths(skeleton.names, skeleton.parents)))
     skel.CreateJointNamesAttr(Vt.TokenArray(list(skeleton.names)))
     skel.CreateBindTransformsAttr(matrices_to_usd(bind))
