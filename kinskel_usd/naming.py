@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import re
 
+from . import roles
+
 LEFT, RIGHT, CENTRE = "left", "right", "centre"
 
 _PREFIXES = re.compile(r"^(mixamorig\d*[:_]?|bip0*1[ _]|j_bip_[clr]_|def[-_])", re.IGNORECASE)
@@ -30,11 +32,8 @@ _ROLE_STEMS = {
     "foot": ("foot", "ankle"),
     "toe": ("toebase", "toe", "toes", "ball", "toe0"),
 }
-#: the limb chains, root to tip
-ARM = ("clavicle", "upper_arm", "forearm", "hand")
-LEG = ("thigh", "shin", "foot", "toe")
-#: roles whose joints sit in thick parts of the body (pelvis, trunk, limb roots)
-THICK_ROLES = frozenset({"pelvis", "spine", "neck", "head", "clavicle", "upper_arm", "thigh"})
+ARM, LEG, THICK_ROLES = roles.ARM, roles.LEG, roles.THICK_ROLES
+_SIDE_CODE = {LEFT: roles.LEFT, RIGHT: roles.RIGHT, CENTRE: roles.CENTRE}
 
 
 def normalise(name):
@@ -90,6 +89,13 @@ def role(name):
         if stem in stems:
             return part
     return None
+
+
+def joint_roles(names):
+    """What a list of joint names says, read once: a :class:`~kinskel_usd.roles.JointRoles`."""
+    names = list(names)
+    return roles.JointRoles(tuple(role(n) for n in names),
+                            [_SIDE_CODE[side(n)] for n in names])
 
 
 def is_pelvis(name):

@@ -28,7 +28,9 @@ def preview_file(input_path, output_path, *, mesh=None, frames=None, gif=False,
     triangles, _ = triangulate(polygons.face_counts, polygons.face_indices)
     up = up_vector(stage)
     names, parents, positions, skeleton = skeleton_or_markers(stage)
-    front = body_axes(polygons.points, up, names, positions if len(names) else None).front
+    from .naming import joint_roles
+
+    front = body_axes(polygons.points, up, joint_roles(names), positions if len(names) else None).front
     if contraction:
         surface = prepare_surface(polygons.points, polygons.face_counts, polygons.face_indices)
         from dataclasses import replace

@@ -144,17 +144,18 @@ def rig_mesh(mesh, markers, *, up=(0.0, 1.0, 0.0), options=None, progress=None):
         clock("contraction")
 
         up = np.asarray(up, dtype=np.float64)
+        roles = naming.joint_roles(markers.names)
         placement = place_joints(surface.vertices, surface.triangles, contraction.vertices,
-                                 surface.to_normalised(markers.positions), markers.names,
-                                 up=up, neighbours=options.neighbours)
+                                 surface.to_normalised(markers.positions), roles,
+                                 up=up, neighbours=options.neighbours, names=markers.names)
         clock("joints")
 
         labels = joint_clusters(surface.vertices, surface.triangles, contraction.vertices,
                                 placement.seeds)
         links = cluster_links(surface.triangles, labels, len(markers))
         links = connect_components(placement.positions, links, markers.names)
-        root = root_joint(markers.names, placement.positions, links)
-        parents = joint_tree(placement.positions, links, root, markers.names)
+        root = root_joint(roles, placement.positions, links)
+        parents = joint_tree(placement.positions, links, root, roles)
         order = topological_order(parents, root)
         clock("graph")
 

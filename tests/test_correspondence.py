@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 from kinskel_usd.geometry.contraction import contract
+from kinskel_usd.naming import joint_roles
 from kinskel_usd.geometry.correspondence import body_axes, markers_seen_from, place_joints
 from kinskel_usd.geometry.surface import triangulate
 from kinskel_usd.sample import sample_humanoid
@@ -22,7 +23,7 @@ def test_a_marker_anywhere_around_a_straight_limb_gives_the_axis_point():
     joint = np.array([0.0, 6.0, 0.0])
     for direction in ([0, 0, 1.0], [0, 0, -1.0]):
         marker = _surface_point(points, triangles, joint, np.array(direction))
-        placed = place_joints(points, triangles, contracted, marker[None], ["LeftLeg"], up=UP)
+        placed = place_joints(points, triangles, contracted, marker[None], joint_roles(["LeftLeg"]), up=UP)
         assert np.linalg.norm(placed.positions[0] - joint) < 0.05
 
 
@@ -35,7 +36,7 @@ def test_a_marker_in_the_crease_of_a_bent_limb_finds_the_bend():
     contracted = contract(points, triangles).vertices
     joint = elbow + [0, 0, 5]
     marker = _surface_point(points, triangles, joint, np.array([-1.0, 0, 0]))
-    placed = place_joints(points, triangles, contracted, marker[None], ["LeftForeArm"], up=UP)
+    placed = place_joints(points, triangles, contracted, marker[None], joint_roles(["LeftForeArm"]), up=UP)
     assert placed.methods[0] == "contracted"
     # on the viewing line, inside the tube; contraction cuts the corner of a 70 degree bend,
     # so the joint sits towards the crease by about 0.64 of the radius (measured)
@@ -45,16 +46,18 @@ def test_a_marker_in_the_crease_of_a_bent_limb_finds_the_bend():
 
 def test_body_axes_of_the_humanoid_face_front_and_know_it():
     mesh, markers, _ = sample_humanoid()
-    axes = body_axes(mesh.points, UP, markers.names, markers.positions)
+    axes = body_axes(mesh.points, UP, joint_roles(markers.names), markers.positions)
     assert axes.facing_known
     assert np.allclose(axes.front, [0, 0, 1], atol=1e-6)
     assert np.allclose(axes.left, [1, 0, 0], atol=1e-6)
 
 
-def test_facing_falls_back_to_the_feet_without_left_right_names():
+def test_facing_falls_back_to_the_feet_without_left_right_sides():
     mesh, markers, _ = sample_humanoid()
-    names = [n.replace("Left", "A_").replace("Right", "B_") for n in markers.names]
-    axes = body_axes(mesh.points, UP, names, markers.positions)
+    from kinskel_usd.roles import JointRoles
+
+    sideless = JointRoles(joint_roles(markers.names).roles, np.zeros(len(markers), np.int8))
+    axes = body_axes(mesh.points, UP, sideless, markers.positions)
     assert axes.facing_known and axes.front[2] > 0.99
 
 
@@ -66,7 +69,7 @@ def test_the_same_joints_at_any_scale():
         points = mesh.points * scale
         contracted = contract(points, triangles).vertices
         placed = place_joints(points, triangles, contracted, markers.positions * scale,
-                              markers.names, up=UP)
+                              joint_roles(markers.names), up=UP)
         if reference is None:
             reference = placed.positions / scale
         else:
@@ -85,7 +88,7 @@ def test_place_joints_does_not_modify_inputs():
     contracted = contract(points, triangles).vertices
     copies = points.copy(), contracted.copy()
     marker = np.array([[0.0, 5.0, 1.0]])
-    place_joints(points, triangles, contracted, marker, ["LeftLeg"], up=UP)
+    place_joints(points, triangles, contracted, marker, joint_roles(["LeftLeg"]), up=UP)
     assert np.array_equal(points, copies[0]) and np.array_equal(contracted, copies[1])
 
 
@@ -93,4 +96,5 @@ def test_far_marker_warns():
     points, triangles = capped_cylinder()
     contracted = contract(points, triangles).vertices
     with pytest.warns(UserWarning, match="away from the surface"):
-        place_joints(points, triangles, contracted, np.array([[0.0, 5.0, 4.0]]), ["LeftLeg"], up=UP)
+        place_joints(points, triangles, contracted, np.array([[0.0, 5.0, 4.0]]),
+                     joint_roles(["LeftLeg"]), up=UP)

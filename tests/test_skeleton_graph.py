@@ -8,6 +8,8 @@ from kinskel_usd.geometry.skeleton_graph import (cluster_links, connect_componen
                                                  joint_clusters, joint_tree, root_joint)
 from kinskel_usd.skeleton_tree import topological_order
 from kinskel_usd.geometry.surface import triangulate, unique_edges
+from kinskel_usd.naming import joint_roles
+from kinskel_usd.roles import JointRoles
 from kinskel_usd.sample import sample_humanoid
 
 
@@ -15,7 +17,8 @@ def test_clusters_are_contiguous_on_the_mesh_and_linked_like_a_body():
     mesh, markers, _ = sample_humanoid()
     triangles, _ = triangulate(mesh.face_counts, mesh.face_indices)
     contracted = contract(mesh.points, triangles).vertices
-    placed = place_joints(mesh.points, triangles, contracted, markers.positions, markers.names,
+    placed = place_joints(mesh.points, triangles, contracted, markers.positions,
+                          joint_roles(markers.names),
                           up=np.array([0, 1.0, 0]))
     labels = joint_clusters(mesh.points, triangles, contracted, placed.seeds)
     edges = unique_edges(triangles)
@@ -56,16 +59,17 @@ def test_limbs_do_not_hang_from_the_neck_when_the_chest_is_linked():
     for a, b in ((0, 1), (1, 2), (1, 3), (2, 3)):
         links[a, b] = links[b, a] = True
     assert joint_tree(positions, links, 0)[3] == 2  # by distance alone: the neck
-    assert joint_tree(positions, links, 0, names)[3] == 1
+    assert joint_tree(positions, links, 0, joint_roles(names))[3] == 1
 
 
-def test_root_is_the_pelvis_by_name_else_the_graph_centre():
+def test_root_is_the_pelvis_by_role_else_the_graph_centre():
     positions = _positions([0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 0, 0], [4, 0, 0])
     links = np.zeros((5, 5), bool)
     for a in range(4):
         links[a, a + 1] = links[a + 1, a] = True
-    assert root_joint(["a", "b", "c", "d", "e"], positions, links) == 2
-    assert root_joint(["a", "b", "c", "pelvis", "e"], positions, links) == 3
+    assert root_joint(JointRoles.unknown(5), positions, links) == 2
+    roles = JointRoles((None, None, None, "pelvis", None), [0] * 5)
+    assert root_joint(roles, positions, links) == 3
 
 
 def test_disconnected_graph_is_joined_with_a_warning():

@@ -11,8 +11,8 @@ line. Where along that line is decided in one of two ways:
 - ``"cross-section"`` (thick regions): in the pelvis, trunk, neck, head and the roots of
   the limbs the contracted vertices collapse onto the pelvis or the clavicles rather than
   onto the joint, so the joint is the middle of the body's cross-section along the viewing
-  line. A joint is taken as thick when its name says so (see :mod:`kinskel_usd.naming`) or
-  when the contracted curve does not pass under the marker at all.
+  line. A joint is taken as thick when its role says so (:data:`kinskel_usd.roles.THICK_ROLES`)
+  or when the contracted curve does not pass under the marker at all.
 """
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .. import naming
+from ..roles import LEFT, RIGHT
 from .rays import RayCaster
 from .surface import enclosed_volume, vertex_normals
 
@@ -88,7 +88,7 @@ class JointPlacement:
     axes: BodyAxes
 
 
-def body_axes(vertices, up, names=(), positions=None):
+def body_axes(vertices, up, roles=None, positions=None):
     """The body's up, front and left directions.
 
     The front-back axis is the horizontal direction in which the body is thinnest (a
@@ -99,8 +99,8 @@ def body_axes(vertices, up, names=(), positions=None):
     ----------
     vertices : (v, 3) float64 ndarray
     up : (3,) float64 ndarray
-    names : sequence of str
-        Marker names (for left/right).
+    roles : JointRoles, optional
+        Role and side of each marker.
     positions : (k, 3) float64 ndarray, optional
         Marker positions.
     """
@@ -114,17 +114,14 @@ def body_axes(vertices, up, names=(), positions=None):
     front = front - (front @ up) * up
     front /= np.linalg.norm(front)
     sign = 0.0
-    if positions is not None and len(names):
-        sides = np.array([naming.side(n) for n in names])
-        lefts, rights = positions[sides == naming.LEFT], positions[sides == naming.RIGHT]
+    if positions is not None and roles is not None and len(roles):
+        lefts, rights = positions[roles.sides == LEFT], positions[roles.sides == RIGHT]
         if len(lefts) and len(rights):
             sign = float(np.cross(lefts.mean(axis=0) - rights.mean(axis=0), up) @ front)
         if sign == 0.0:
-            roles = [naming.normalise(n) for n in names]
-            toes = [positions[i] for i, r in enumerate(roles) if "toe" in r]
-            feet = [positions[i] for i, r in enumerate(roles) if "foot" in r or "ankle" in r]
-            if toes and feet:
-                sign = float((np.mean(toes, axis=0) - np.mean(feet, axis=0)) @ front)
+            toes, feet = positions[roles.having("toe")], positions[roles.having("foot")]
+            if len(toes) and len(feet):
+                sign = float((toes.mean(axis=0) - feet.mean(axis=0)) @ front)
     if sign < 0:
         front = -front
     return BodyAxes(up, front, np.cross(up, front), sign != 0.0)
@@ -175,7 +172,8 @@ def _cross_section(point, direction, rays, reach, outward, *, widest=False):
     return point + direction * start, float(end - start)
 
 
-def place_joints(vertices, triangles, contracted, markers, names, *, up, neighbours=16):
+def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbours=16,
+                 names=None):
     """Joint positions inside the body from markers on its surface.
 
     Parameters
@@ -187,12 +185,14 @@ def place_joints(vertices, triangles, contracted, markers, names, *, up, neighbo
         The same vertices after :func:`~kinskel_usd.geometry.contraction.contract`.
     markers : (k, 3) float64 ndarray
         Marker positions, same units.
-    names : sequence of str
-        Joint name of each marker.
+    roles : JointRoles
+        Role and side of each marker's joint.
     up : (3,) float64 ndarray
         The up direction of the asset.
     neighbours : int
         How many mesh vertices nearest a marker stand for it, clamped to [8, 30].
+    names : sequence of str, optional
+        What to call each marker in warnings (default its index).
 
     Returns
     -------
@@ -200,7 +200,8 @@ def place_joints(vertices, triangles, contracted, markers, names, *, up, neighbo
     """
     markers = np.asarray(markers, dtype=np.float64)
     k = min(int(np.clip(neighbours, 8, 30)), len(vertices))
-    axes = body_axes(vertices, up, names, markers)
+    names = names if names is not None else [f"#{j}" for j in range(len(markers))]
+    axes = body_axes(vertices, up, roles, markers)
     normals = vertex_normals(vertices, triangles)
     tree = cKDTree(vertices)
     distances, seeds = tree.query(markers, k=k)
@@ -210,9 +211,9 @@ def place_joints(vertices, triangles, contracted, markers, names, *, up, neighbo
     outward = enclosed_volume(vertices, triangles) >= 0
     rays = RayCaster(vertices, triangles)
     positions, methods = [], []
+    thick_joints = roles.thick
     for j, (name, point) in enumerate(zip(names, markers)):
-        role = naming.role(name)
-        thick = role in naming.THICK_ROLES
+        role, thick = roles.roles[j], bool(thick_joints[j])
         normal = normals[seeds[j][:NORMAL_NEIGHBOURS]].sum(axis=0)
         normal = normal / max(np.linalg.norm(normal), 1e-300)
         direction, entry, length = _viewing_line(point, normal, axes, rays, reach, outward,

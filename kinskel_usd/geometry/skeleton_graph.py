@@ -20,7 +20,6 @@ from scipy.sparse.csgraph import (breadth_first_order, connected_components, dij
                                   minimum_spanning_tree)
 from scipy.spatial import cKDTree
 
-from .. import naming
 from .surface import unique_edges
 
 #: Weight of the rest edge lengths mixed into the contracted ones.
@@ -85,14 +84,14 @@ def cluster_links(triangles, labels, count):
     return links
 
 
-def root_joint(names, positions, links):
-    """The root: the joint named like the pelvis, else the centre of the graph.
+def root_joint(roles, positions, links):
+    """The root: the first joint whose role is the pelvis, else the centre of the graph.
 
     The centre is the joint whose farthest joint, along the graph, is nearest.
     """
-    for j, name in enumerate(names):
-        if naming.is_pelvis(name):
-            return j
+    pelvis = np.flatnonzero(roles.having("pelvis"))
+    if len(pelvis):
+        return int(pelvis[0])
     distance = dijkstra(_weighted(positions, links), directed=False)
     distance[~np.isfinite(distance)] = np.inf
     return int(np.argmin(distance.max(axis=1)))
@@ -123,7 +122,7 @@ def connect_components(positions, links, names=None):
                           "clusters do not touch on the mesh (separate parts?)", stacklevel=2)
 
 
-def joint_tree(positions, links, root, names=None):
+def joint_tree(positions, links, root, roles=None):
     """Parent of every joint in the minimum spanning tree of the skeleton graph.
 
     Edges are weighted by the distance between their joints, so where clusters touch in a
@@ -139,8 +138,8 @@ def joint_tree(positions, links, root, names=None):
     links : (k, k) bool ndarray
         Connected, symmetric adjacency.
     root : int
-    names : sequence of str, optional
-        Joint names, for their side and role.
+    roles : JointRoles, optional
+        The joints' sides and roles.
 
     Returns
     -------
@@ -148,9 +147,8 @@ def joint_tree(positions, links, root, names=None):
         Parent index per joint (same indexing as ``positions``), -1 for the root.
     """
     weights = _weighted(positions, links).tolil()
-    if names is not None:
-        sided = np.array([naming.side(n) != naming.CENTRE for n in names])
-        neck = np.array([naming.role(n) in ("neck", "head") for n in names])
+    if roles is not None:
+        sided, neck = roles.sided, roles.having("neck", "head")
         for i, j in zip(*weights.nonzero()):
             if (sided[i] and neck[j]) or (sided[j] and neck[i]):
                 weights[i, j] *= SIDE_TO_NECK_PENALTY
