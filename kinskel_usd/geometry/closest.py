@@ -40,8 +40,24 @@ def _closest_on_triangles(p, a, b, c):
     return np.nan_to_num(bary, nan=1 / 3)
 
 
+def _pair_distances(points, corners, query, triangle):
+    """Barycentrics ``(m, 3)`` and distances ``(m,)`` for (query point, triangle) pairs."""
+    p = points[query]
+    tri = corners[triangle]
+    bary = _closest_on_triangles(p, tri[:, 0], tri[:, 1], tri[:, 2])
+    nearest = np.einsum("ij,ijk->ik", bary, tri)
+    return bary, np.linalg.norm(nearest - p, axis=1)
+
+
 def closest_points(vertices, triangles, points):
-    """The nearest point of the surface to each query point.
+    """The nearest point of the surface to each query point, exactly.
+
+    A first guess from the ``CANDIDATES`` triangles with the nearest centres gives each
+    query point an upper bound ``d`` on its distance. A triangle can hold a nearer point
+    only if its bounding sphere (centre ``c``, radius ``r``) comes within ``d``, i.e.
+    ``|q - c| - r < d``; those triangles are found per radius class (radii within a factor 2,
+    each class in its own k-d tree, searched to ``d`` plus the class's largest radius) and
+    all examined, so long thin triangles are never missed.
 
     Parameters
     ----------
@@ -55,16 +71,46 @@ def closest_points(vertices, triangles, points):
     barycentric : (n, 3) float64 ndarray
     distance : (n,) float64 ndarray
     """
+    vertices = np.asarray(vertices, dtype=np.float64)
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    triangles = np.asarray(triangles, dtype=np.int64)
     corners = vertices[triangles]
-    k = min(CANDIDATES, len(triangles))
-    _, candidates = cKDTree(corners.mean(axis=1)).query(points, k=k)
-    candidates = candidates.reshape(len(points), k)
-    flat = candidates.ravel()
-    repeated = np.repeat(points, k, axis=0)
-    bary = _closest_on_triangles(repeated, corners[flat, 0], corners[flat, 1], corners[flat, 2])
-    nearest = np.einsum("ij,ijk->ik", bary, corners[flat])
-    distance = np.linalg.norm(nearest - repeated, axis=1).reshape(len(points), k)
-    best = np.argmin(distance, axis=1)
-    rows = np.arange(len(points))
-    return (candidates[rows, best], bary.reshape(len(points), k, 3)[rows, best],
-            distance[rows, best])
+    centres = corners.mean(axis=1)
+    radii = np.linalg.norm(corners - centres[:, None], axis=2).max(axis=1)
+    n, k = len(points), min(CANDIDATES, len(triangles))
+    rows = np.arange(n)
+    _, guess = cKDTree(centres).query(points, k=k)
+    guess = guess.reshape(n, k)
+    bary, distance = _pair_distances(points, corners, np.repeat(rows, k), guess.ravel())
+    distance = distance.reshape(n, k)
+    pick = np.argmin(distance, axis=1)
+    best_triangle = guess[rows, pick]
+    best_bary = bary.reshape(n, k, 3)[rows, pick]
+    best = distance[rows, pick]
+    # every triangle whose bounding sphere reaches within the bound, class by class
+    scale = max(float(radii.max()), 1e-300)
+    classes = np.floor(np.log2(np.maximum(radii, scale * 1e-12) / scale)).astype(np.int64)
+    for level in np.unique(classes):
+        members = np.flatnonzero(classes == level)
+        reach = best + float(radii[members].max())
+        found = cKDTree(centres[members]).query_ball_point(points, reach)
+        counts = np.fromiter((len(f) for f in found), dtype=np.int64, count=n)
+        if not counts.any():
+            continue
+        query = np.repeat(rows, counts)
+        triangle = members[np.concatenate([np.asarray(f, dtype=np.int64) for f in found if f])]
+        gap = np.linalg.norm(points[query] - centres[triangle], axis=1) - radii[triangle]
+        keep = gap < best[query]
+        query, triangle = query[keep], triangle[keep]
+        if not len(query):
+            continue
+        pair_bary, pair_distance = _pair_distances(points, corners, query, triangle)
+        order = np.lexsort((pair_distance, query))
+        first = order[np.r_[True, query[order][1:] != query[order][:-1]]]
+        better = pair_distance[first] < best[query[first]]
+        winners = first[better]
+        at = query[winners]
+        best[at] = pair_distance[winners]
+        best_triangle[at] = triangle[winners]
+        best_bary[at] = pair_bary[winners]
+    return best_triangle, best_bary, best
