@@ -9,6 +9,7 @@ from pxr import Sdf, Tf, Usd, UsdGeom
 from ..errors import BadInputError
 from ..model import Markers, PolygonMesh
 from .convert import matrix_from_usd, transform_points
+from .query import world_matrix
 from .schema import JOINT_ATTR, is_marker
 
 
@@ -24,6 +25,17 @@ def open_stage(path):
     if layer is None:
         raise BadInputError(f"{path}: not a USD file")
     return Usd.Stage.Open(layer, load=Usd.Stage.LoadAll)
+
+
+def stage_name(stage):
+    """What to call a stage in messages: its root layer's file, or for a layer in memory
+    the file it was made from (its tag, see :func:`~.output.stage_to_write`), never an
+    anonymous layer's identifier."""
+    layer = stage.GetRootLayer()
+    if not layer.anonymous:
+        return layer.identifier
+    tag = layer.GetDisplayName()
+    return tag if Path(tag).stem else "the stage in memory"
 
 
 def _first_line(error):
@@ -58,7 +70,7 @@ def choose_mesh(stage, mesh_path=None):
         No mesh, a path that is not a mesh, or a mesh inside an instance (a rigged character
         must not be instanced).
     """
-    where = stage.GetRootLayer().identifier
+    where = stage_name(stage)
     if mesh_path:
         prim = stage.GetPrimAtPath(Sdf.Path(str(mesh_path)))
         if not prim or not prim.IsA(UsdGeom.Mesh):
@@ -85,8 +97,7 @@ def choose_mesh(stage, mesh_path=None):
 
 def _body_size(prim):
     """``(closed, size)``: closed meshes first, then by volume (closed) or area (open)."""
-    from ..geometry.contraction import is_closed
-    from ..geometry.surface import enclosed_volume, prepare_surface, triangle_areas
+    from ..geometry.surface import enclosed_volume, is_closed, prepare_surface, triangle_areas
 
     try:
         polygons, _ = read_mesh(prim)
@@ -99,10 +110,6 @@ def _body_size(prim):
         return (True, abs(enclosed_volume(surface.vertices, surface.triangles)) * scale3)
     return (False, float(triangle_areas(surface.vertices, surface.triangles).sum()) * surface.scale ** 2)
 
-
-def world_matrix(prim, time=Usd.TimeCode.Default()):
-    """The prim's local-to-world transform as a column-vector ``(4, 4)`` ndarray."""
-    return matrix_from_usd(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(time))
 
 
 def read_mesh(prim):
@@ -160,7 +167,7 @@ def find_skeleton(stage, path=None):
     """The Skeleton at ``path``, or the stage's only Skeleton."""
     from pxr import UsdSkel
 
-    where = stage.GetRootLayer().identifier
+    where = stage_name(stage)
     if path:
         prim = stage.GetPrimAtPath(Sdf.Path(str(path)))
         if not prim or not prim.IsA(UsdSkel.Skeleton):
@@ -206,23 +213,3 @@ def skeleton_or_markers(stage):
         return list(rig.names), rig.parents, rig.positions, skeletons[0]
     found = read_markers(stage)
     return list(found.names), -np.ones(len(found), dtype=np.int64), found.positions, None
-
-
-def posed_frames(stage, mesh_prim, skeleton_prim, count):
-    """``count`` evenly spread frames of an animated rig: ``(time, skinned points of the
-    SkelRoot's meshes, joint positions)``, in the SkelRoot's space."""
-    from pxr import UsdSkel
-
-    from .write import skinned_points
-
-    query = UsdSkel.Cache().GetSkelQuery(UsdSkel.Skeleton(skeleton_prim))
-    start, end = stage.GetStartTimeCode(), stage.GetEndTimeCode()
-    times = np.unique(np.round(np.linspace(start, end, max(count, 1)))) if end > start else [start]
-    root = UsdSkel.Root.Find(mesh_prim).GetPrim()
-    frames = []
-    for code in times:
-        time = Usd.TimeCode(float(code))
-        points = skinned_points(stage, root, time)
-        joints = np.array([matrix_from_usd(m)[:3, 3] for m in query.ComputeJointSkelTransforms(time)])
-        frames.append((float(code), points, joints))
-    return frames

@@ -17,7 +17,7 @@ from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel, Vt
 from ..errors import BadInputError
 from ..skeleton_tree import local_from_world
 from .convert import matrices_to_usd, matrix_from_usd, matrix_to_usd, transform_points
-from .read import world_matrix
+from .query import skinned_points, world_matrix
 
 #: Prim types a SkelRoot may replace (they are grouping prims with no data of their own).
 GROUPING_TYPES = ("", "Xform", "Scope")
@@ -147,27 +147,6 @@ def bind_mesh(prim, skeleton_path, to_skeleton, weights):
     points = np.array(UsdGeom.Mesh(prim).GetPointsAttr().Get(), dtype=np.float64)
     return transform_points(geom_bind, points)
 
-
-def skinned_points(stage, skel_root, time):
-    """Skinned points of every mesh bound under ``skel_root`` at ``time``, in the SkelRoot's
-    space, through UsdSkel itself (``SkinningQuery.ComputeSkinnedPoints``)."""
-    cache = UsdSkel.Cache()
-    root = UsdSkel.Root(skel_root)
-    cache.Populate(root, Usd.TraverseInstanceProxies())
-    out = []
-    for binding in cache.ComputeSkelBindings(root, Usd.TraverseInstanceProxies()):
-        query = cache.GetSkelQuery(binding.GetSkeleton())
-        transforms = query.ComputeSkinningTransforms(time)
-        for target in binding.GetSkinningTargets():
-            points = UsdGeom.Mesh(target.GetPrim()).GetPointsAttr().Get(time)
-            if points is None:
-                continue
-            points = Vt.Vec3fArray(points)
-            if target.ComputeSkinnedPoints(transforms, points, time):
-                skeleton_to_root = (np.linalg.inv(world_matrix(skel_root, time))
-                                    @ world_matrix(binding.GetSkeleton().GetPrim(), time))
-                out.append(transform_points(skeleton_to_root, np.array(points, dtype=np.float64)))
-    return np.concatenate(out) if out else np.zeros((0, 3))
 
 
 def write_animation(stage, skeleton_prim, local, times, *, name="Anim", extent=True,

@@ -1,0 +1,71 @@
+"""Questions asked of a composed stage: world matrices, skinned points, posed frames.
+
+Both :mod:`.read` and :mod:`.write` ask them; they import this module and never each other.
+"""
+from __future__ import annotations
+
+import numpy as np
+from pxr import Usd, UsdGeom, UsdSkel, Vt
+
+from ..errors import BadInputError
+from .convert import matrix_from_usd, transform_points
+
+
+def world_matrix(prim, time=Usd.TimeCode.Default()):
+    """The prim's local-to-world transform as a column-vector ``(4, 4)`` ndarray."""
+    return matrix_from_usd(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(time))
+
+
+def skinned_meshes(stage, skel_root, time):
+    """Skinned points of every mesh bound under ``skel_root`` at ``time``, in the SkelRoot's
+    space, through UsdSkel itself (``SkinningQuery.ComputeSkinnedPoints``).
+
+    Returns
+    -------
+    dict of str to (n, 3) float64 ndarray
+        Mesh prim path -> its skinned points, in traversal order.
+    """
+    cache = UsdSkel.Cache()
+    root = UsdSkel.Root(skel_root)
+    cache.Populate(root, Usd.TraverseInstanceProxies())
+    out = {}
+    for binding in cache.ComputeSkelBindings(root, Usd.TraverseInstanceProxies()):
+        query = cache.GetSkelQuery(binding.GetSkeleton())
+        transforms = query.ComputeSkinningTransforms(time)
+        for target in binding.GetSkinningTargets():
+            points = UsdGeom.Mesh(target.GetPrim()).GetPointsAttr().Get(time)
+            if points is None:
+                continue
+            points = Vt.Vec3fArray(points)
+            if target.ComputeSkinnedPoints(transforms, points, time):
+                skeleton_to_root = (np.linalg.inv(world_matrix(skel_root, time))
+                                    @ world_matrix(binding.GetSkeleton().GetPrim(), time))
+                out[str(target.GetPrim().GetPath())] = transform_points(
+                    skeleton_to_root, np.array(points, dtype=np.float64))
+    return out
+
+
+def skinned_points(stage, skel_root, time):
+    """The points of :func:`skinned_meshes`, all meshes one after the other, ``(n, 3)``."""
+    meshes = list(skinned_meshes(stage, skel_root, time).values())
+    return np.concatenate(meshes) if meshes else np.zeros((0, 3))
+
+
+def posed_frames(stage, mesh_prim, skeleton_prim, count):
+    """``count`` evenly spread frames of an animated rig: ``(time, skinned points of
+    ``mesh_prim``, joint positions)``, in the SkelRoot's space."""
+
+    query = UsdSkel.Cache().GetSkelQuery(UsdSkel.Skeleton(skeleton_prim))
+    start, end = stage.GetStartTimeCode(), stage.GetEndTimeCode()
+    times = np.unique(np.round(np.linspace(start, end, max(count, 1)))) if end > start else [start]
+    root = UsdSkel.Root.Find(mesh_prim).GetPrim()
+    frames = []
+    for code in times:
+        time = Usd.TimeCode(float(code))
+        points = skinned_meshes(stage, root, time).get(str(mesh_prim.GetPath()))
+        if points is None:
+            raise BadInputError(f"mesh <{mesh_prim.GetPath()}> is not bound to skeleton "
+                                f"<{skeleton_prim.GetPath()}>")
+        joints = np.array([matrix_from_usd(m)[:3, 3] for m in query.ComputeJointSkelTransforms(time)])
+        frames.append((float(code), points, joints))
+    return frames
