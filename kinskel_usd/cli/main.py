@@ -29,6 +29,9 @@ class _Parser(argparse.ArgumentParser):
 def build_parser():
     parser = _Parser(prog="kinskel", description="Skeletons inside human meshes from surface "
                      "markers, written as UsdSkel.")
+    from .. import __version__
+
+    parser.add_argument("--version", action="version", version=f"kinskel {__version__}")
     parser.add_argument("--quiet", action="store_true", help="print nothing but errors")
     parser.add_argument("--verbose", action="store_true", help="log what each stage does")
     parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")

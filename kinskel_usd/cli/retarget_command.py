@@ -23,6 +23,7 @@ def add_parser(sub):
     parser.add_argument("motion", help="the BVH file")
     parser.add_argument("-o", "--output", required=True, help="the USD file to write")
     add_options(parser)
+    parser.add_argument("--skeleton", help="prim path of the Skeleton (default: the only one)")
     parser.add_argument("--layer", action="store_true",
                         help="write only the animation's opinions, in a layer over the input")
     parser.set_defaults(run=run)
@@ -35,9 +36,9 @@ def run(args):
 
     with progress_for(args) as progress:
         report = retarget_file(args.input, args.motion, args.output, joint_map=args.map,
-                               fps=args.fps, in_place=args.in_place, foot_fix=not args.no_foot_fix,
-                               report_path=args.report, overwrite=args.overwrite,
-                               progress=progress, layer=args.layer)
+                               fps=args.fps, in_place=args.in_place, skeleton=args.skeleton,
+                               foot_fix=not args.no_foot_fix, report_path=args.report,
+                               overwrite=args.overwrite, progress=progress, layer=args.layer).report
     if not args.quiet:
         print(f"wrote {args.output}: {report['frames']} frames at {report['fps']:g} fps, "
               f"{len(report['map'])} joints mapped, {len(report['unmapped_target'])} target joints unmapped")

@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import os
+import struct
+import tempfile
 from pathlib import Path
 
 from pxr import Sdf, Tf, Usd, UsdGeom, UsdUtils
@@ -34,16 +36,44 @@ def save_layer(layer, path):
     path = Path(path)
     with replacing(path) as temporary:
         if path.suffix.lower() == ".usdz":
-            staging = temporary[:-5] + ".usdc"
-            try:
+            # the package's root layer takes the output's name (not the temporary file's),
+            # and its entries a fixed time, so the same rig gives the same bytes
+            with tempfile.TemporaryDirectory(dir=path.resolve().parent,
+                                             prefix=f".{path.name}.") as folder:
+                staging = os.path.join(folder, path.stem + ".usdc")
                 _export(layer, staging)
                 if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(staging), temporary):
                     raise KinskelError(f"{path}: could not package usdz")
-            finally:
-                if os.path.exists(staging):
-                    os.remove(staging)
+            fix_zip_times(temporary)
         else:
             _export(layer, temporary)
+
+
+#: The time written into every usdz entry: 1980-01-01 00:00, the first a zip can hold.
+ZIP_TIME, ZIP_DATE = 0, (0 << 9) | (1 << 5) | 1
+
+
+def fix_zip_times(filename):
+    """Set the modification time of every entry of a zip file (a usdz) to ``ZIP_DATE``,
+    in place: in its local headers and in its central directory."""
+    with open(filename, "r+b") as stream:
+        data = bytearray(stream.read())
+        end = data.rfind(b"PK\x05\x06")
+        if end < 0:
+            raise KinskelError(f"{filename}: not a zip file")
+        entries, = struct.unpack_from("<H", data, end + 10)
+        directory, = struct.unpack_from("<I", data, end + 16)
+        at = directory
+        for _ in range(entries):
+            if data[at:at + 4] != b"PK\x01\x02":
+                raise KinskelError(f"{filename}: damaged zip directory")
+            struct.pack_into("<HH", data, at + 12, ZIP_TIME, ZIP_DATE)
+            local, = struct.unpack_from("<I", data, at + 42)
+            struct.pack_into("<HH", data, local + 10, ZIP_TIME, ZIP_DATE)
+            names, extra, comment = struct.unpack_from("<HHH", data, at + 28)
+            at += 46 + names + extra + comment
+        stream.seek(0)
+        stream.write(data)
 
 
 def _export(layer, filename):
@@ -62,9 +92,14 @@ def stage_to_write(input_path, output_path, layer=False):
     from .read import open_stage
 
     source = open_stage(input_path)
+    # in memory, tagged with the input's path: messages name the user's file
+    root = Sdf.Layer.CreateAnonymous(str(input_path), Sdf.FileFormat.FindById("usda"))
     if not layer:
-        return Usd.Stage.Open(source.Flatten())
-    root = Sdf.Layer.CreateAnonymous(Path(output_path).suffix)
+        # flattening stamps the input's absolute path into the layer's doc: keep the
+        # input's own doc instead, so outputs leak no local paths and match in any folder
+        root.TransferContent(source.Flatten())
+        root.documentation = source.GetRootLayer().documentation
+        return Usd.Stage.Open(root)
     root.subLayerPaths.append(str(Path(input_path).resolve()))  # relative once saved
     stage = Usd.Stage.Open(root)
     UsdGeom.SetStageUpAxis(stage, UsdGeom.GetStageUpAxis(source))
