@@ -17,7 +17,7 @@ sys.path.insert(0, str(HERE.parent))
 sys.path.insert(0, str(HERE.parent / "tests"))
 
 from kinskel_usd.model import Markers, PolygonMesh  # noqa: E402
-from kinskel_usd.rigging import rig_mesh  # noqa: E402
+from kinskel_usd.pipeline.rig import rig_mesh  # noqa: E402
 from kinskel_usd.sample import sample_humanoid  # noqa: E402
 from realdata import BODIES, CMU_PARENTS, LIMBS, TRUNK, body, clicked_markers  # noqa: E402
 

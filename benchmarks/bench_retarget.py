@@ -51,7 +51,7 @@ def main():
             read_bvh(clip)
             parses.append(time.perf_counter() - started)
             started = time.perf_counter()
-            report = kinskel_usd.retarget_file(rig, clip, folder / "out.usdc", overwrite=True)
+            report = kinskel_usd.retarget_file(rig, clip, folder / "out.usdc", overwrite=True).report
             totals.append(time.perf_counter() - started)
         print(f"{clip.name}: {report['frames']} frames; parse {statistics.median(parses):.3f} s; "
               f"parse + retarget + write (.usdc) {statistics.median(totals):.3f} s "

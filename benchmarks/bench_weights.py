@@ -32,7 +32,7 @@ sys.path.insert(0, str(HERE.parent / "tests"))
 
 from kinskel_usd.model import Markers, PolygonMesh  # noqa: E402
 from kinskel_usd.options import RigOptions  # noqa: E402
-from kinskel_usd.rigging import rig_mesh  # noqa: E402
+from kinskel_usd.pipeline.rig import rig_mesh  # noqa: E402
 from kinskel_usd.sample import sample_humanoid  # noqa: E402
 from deformation_figures import BENDS, agreement, deformation, dense_weights  # noqa: E402
 from realdata import BODIES, MESHES, body, clicked_markers  # noqa: E402

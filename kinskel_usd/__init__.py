@@ -1,22 +1,35 @@
 """kinskel_usd: skeletons inside human meshes from a few surface markers, as UsdSkel.
 
-Importing the package registers the ``KinskelJointMarkerAPI`` schema with usd-core;
-nothing else runs at import.
+The public API is imported lazily: ``import kinskel_usd`` loads neither the API nor
+``pxr``, so the core (:mod:`kinskel_usd.geometry`, :mod:`kinskel_usd.motion`, the rig
+runner in :mod:`kinskel_usd.pipeline`) imports and runs where usd-core is not installed.
+The ``KinskelJointMarkerAPI`` schema is registered with usd-core when
+:mod:`kinskel_usd.usd` is first imported (by any call that reads or writes USD).
 """
-from .api import (RetargetResult, RigResult, animate_file, demo, import_mesh, pose_file, retarget,
-                  retarget_file, rig, rig_file)
-from .errors import BadInputError, ContractionError, KinskelError
-from .model import Markers, PolygonMesh, Skeleton, SkinWeights
-from .options import ContractionOptions, RigOptions
-from .usd.schema import register as _register_schema
-
-_register_schema()
+from importlib import import_module
 
 __version__ = "0.1.0"
-__all__ = [
-    "rig", "rig_file", "import_mesh", "RigResult", "retarget", "retarget_file", "pose_file",
-    "animate_file", "demo", "RetargetResult",
-    "KinskelError", "BadInputError", "ContractionError",
-    "Markers", "PolygonMesh", "Skeleton", "SkinWeights",
-    "ContractionOptions", "RigOptions",
-]
+
+#: public name -> the module that defines it
+_EXPORTS = {
+    **{name: ".api" for name in ("rig", "rig_file", "import_mesh", "retarget", "retarget_file",
+                                 "pose_file", "animate_file", "demo")},
+    **{name: ".results" for name in ("RigResult", "RetargetResult", "AnimateResult",
+                                     "ImportResult", "PoseResult", "DemoResult")},
+    **{name: ".errors" for name in ("KinskelError", "BadInputError", "ContractionError")},
+    **{name: ".model" for name in ("Markers", "PolygonMesh", "Skeleton", "SkinWeights")},
+    **{name: ".options" for name in ("ContractionOptions", "RigOptions")},
+}
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name):
+    if name in _EXPORTS:
+        value = getattr(import_module(_EXPORTS[name], __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(list(globals()) + __all__)

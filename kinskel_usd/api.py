@@ -9,67 +9,17 @@ from __future__ import annotations
 import json
 import time
 import warnings
-from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import BadInputError, KinskelError
 from .files import write_text
 from .marker_files import read_markers_json
 from .mesh_files import read_mesh_file
-from .model import Markers, Skeleton
-from .rigging import MIN_MARKERS, rig_mesh
-
-
-@dataclass
-class RigResult:
-    """What :func:`rig` did.
-
-    Attributes
-    ----------
-    skeleton : Skeleton
-        Joint names, parents and bind transforms (world space).
-    skel_root, skeleton_path, mesh_path : str
-        Prim paths authored or bound.
-    report : dict
-        Joints, contraction figures, timings, warnings (the ``--report`` JSON).
-    warnings : list of str
-    """
-
-    skeleton: Skeleton
-    skel_root: str
-    skeleton_path: str
-    mesh_path: str
-    report: dict = field(default_factory=dict)
-    warnings: list = field(default_factory=list)
-
-    @property
-    def joints(self):
-        return self.report.get("joints", [])
-
-
-@dataclass
-class RetargetResult:
-    """What :func:`retarget` did.
-
-    Attributes
-    ----------
-    animation : str
-        Prim path of the SkelAnimation.
-    joint_map : dict
-        Target joint -> source joint, as used.
-    frames : int
-    fps : float
-    report : dict
-        The ``--report`` JSON: map, unmapped joints, foot contacts, frames, paths.
-    warnings : list of str
-    """
-
-    animation: str
-    joint_map: dict
-    frames: int
-    fps: float
-    report: dict = field(default_factory=dict)
-    warnings: list = field(default_factory=list)
+from .model import Markers
+from .pipeline.rig import MIN_MARKERS, rig_mesh
+from .pipeline.runner import recorded_warnings
+from .results import (AnimateResult, DemoResult, ImportResult, PoseResult, RetargetResult,
+                      RigResult)
 
 
 def rig(stage, *, markers=None, mesh=None, options=None, progress=None):
@@ -96,48 +46,34 @@ def rig(stage, *, markers=None, mesh=None, options=None, progress=None):
     BadInputError
         No usable mesh, too few markers, a bad markers file.
     """
-    from .usd.read import choose_mesh, meshes, read_markers, read_mesh, up_vector
-    from .usd.write import skel_root_path, write_rig
+    from .usd.character import write_character_rig
+    from .usd.read import choose_mesh, read_markers, read_mesh, stage_name, up_vector
 
     started = time.perf_counter()
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
+    with recorded_warnings() as caught:
         prim, choice = choose_mesh(stage, mesh)
+        if mesh is None and choice != "the only mesh":
+            warnings.warn(f"body mesh: <{prim.GetPath()}>, {choice}")
         polygons, _ = read_mesh(prim)
         found = _markers(markers) if markers is not None else read_markers(stage)
         if len(found) < MIN_MARKERS:
-            raise BadInputError(f"{stage.GetRootLayer().identifier}: {len(found)} joint marker(s) "
-                                f"found; a skeleton needs at least {MIN_MARKERS} (add marker prims "
-                                "or pass --markers FILE.json)")
+            raise BadInputError(f"{stage_name(stage)}: {len(found)} joint marker(s) found; a "
+                                f"skeleton needs at least {MIN_MARKERS} (add marker prims or "
+                                "pass --markers FILE.json)")
         read_time = time.perf_counter() - started
         result = rig_mesh(polygons, found, up=up_vector(stage), options=options, progress=progress)
         started = time.perf_counter()
-        all_meshes = meshes(stage)
-        if len(all_meshes) > 1 and mesh is None:
-            warnings.warn(f"body mesh: <{prim.GetPath()}>, {choice}")
-        root = skel_root_path(prim)
-        others = [m for m in all_meshes if m.GetPath() != prim.GetPath()
-                  and m.GetPath().HasPrefix(root) and not m.IsInstanceProxy()]
-        skipped = [m for m in all_meshes if m.GetPath() != prim.GetPath() and m not in others]
-        for other in skipped:
-            warnings.warn(f"mesh <{other.GetPath()}> is not under the SkelRoot <{root}> of the "
-                          "body; left unbound")
-        slots = result.weights.indices.shape[1]
-        bound = [(m, result.carried_weights(read_mesh(m)[0].points, slots)) for m in others]
-        paths = write_rig(stage, prim, result.skeleton, result.weights, others=bound)
+        paths, bound, skipped = write_character_rig(stage, prim, result)
     report = result.report
     report.timings = {"read": read_time, **report.timings, "author": time.perf_counter() - started}
-    messages = [str(w.message) for w in caught]
-    report.warnings = messages
+    report.warnings = caught
     report_dict = report.as_dict()
     report_dict.update({"skel_root": str(paths.skel_root), "skeleton": str(paths.skeleton),
                         "body_mesh": str(prim.GetPath()), "body_choice": choice,
-                        "bound_meshes": [str(prim.GetPath())] + [str(m.GetPath()) for m, _ in bound],
+                        "bound_meshes": [str(prim.GetPath())] + [str(m.GetPath()) for m in bound],
                         "unbound_meshes": [str(m.GetPath()) for m in skipped]})
-    for w in caught:
-        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     return RigResult(result.skeleton, str(paths.skel_root), str(paths.skeleton),
-                     str(paths.mesh), report_dict, messages)
+                     str(paths.mesh), report_dict, list(caught))
 
 
 def _markers(markers):
@@ -202,8 +138,7 @@ def import_mesh(mesh_path, output_path, *, markers=None, up_axis="Y", meters_per
 
     Returns
     -------
-    list of str
-        The mesh prim paths written.
+    ImportResult
     """
     from .usd.asset import build_asset
     from .usd.output import check_output_path, new_stage, save_layer
@@ -219,7 +154,12 @@ def import_mesh(mesh_path, output_path, *, markers=None, up_axis="Y", meters_per
     paths = build_asset(stage, Path(mesh_path).stem, parts, found, up_axis=str(up_axis),
                         meters_per_unit=meters_per_unit)
     save_layer(stage.GetRootLayer(), output_path)
-    return [str(p) for p in paths]
+    written = [str(p) for p in paths]
+    report = {"input": str(mesh_path), "output": str(output_path), "meshes": written,
+              "markers": None if markers is None or isinstance(markers, (dict, Markers))
+              else str(markers), "marker_count": len(found) if found is not None else 0,
+              "up_axis": str(up_axis).upper(), "meters_per_unit": meters_per_unit}
+    return ImportResult(written, report["marker_count"], report)
 
 
 def pose_file(input_path, output_path, turns, *, skeleton=None, time=1.0, overwrite=False):
@@ -237,8 +177,7 @@ def pose_file(input_path, output_path, turns, *, skeleton=None, time=1.0, overwr
 
     Returns
     -------
-    str
-        The SkelAnimation's prim path.
+    PoseResult
     """
     from .motion.pose import turned_pose
     from .usd.output import check_output_path, save_layer, stage_to_write
@@ -261,7 +200,9 @@ def pose_file(input_path, output_path, turns, *, skeleton=None, time=1.0, overwr
     path = write_animation(stage, prim, local[None], [float(time)], name="Pose")
     set_playback(stage, time, time)
     save_layer(stage.GetRootLayer(), output_path)
-    return str(path)
+    report = {"input": str(input_path), "output": str(output_path), "animation": str(path),
+              "turns": [{"joint": j, "axis": a, "degrees": d} for j, (a, d) in turns.items()]}
+    return PoseResult(str(path), report)
 
 
 def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleton=None,
@@ -327,42 +268,53 @@ def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleto
 
 
 def retarget_file(rigged_path, motion_path, output_path, *, joint_map=None, fps=None,
-                  in_place=False, foot_fix=True, report_path=None, overwrite=False, progress=None,
-                  layer=False):
+                  in_place=False, skeleton=None, foot_fix=True, report_path=None,
+                  overwrite=False, progress=None, layer=False):
     """Path form of :func:`retarget`: the rigged file and the clip in, a new file out (with
-    ``layer``, only the animation's opinions, over the rigged file)."""
+    ``layer``, only the animation's opinions, over the rigged file).
+
+    Returns
+    -------
+    RetargetResult
+    """
     from .usd.output import check_output_path, point_sublayer, save_layer, stage_to_write
 
     check_output_path(output_path, inputs=[rigged_path, motion_path], overwrite=overwrite)
     stage = stage_to_write(rigged_path, output_path, layer)
-    report = retarget(stage, motion_path, joint_map=joint_map, fps=fps, in_place=in_place,
-                      foot_fix=foot_fix, progress=progress).report
+    result = retarget(stage, motion_path, joint_map=joint_map, fps=fps, in_place=in_place,
+                      skeleton=skeleton, foot_fix=foot_fix, progress=progress)
     point_sublayer(stage, rigged_path, output_path, layer)
     save_layer(stage.GetRootLayer(), output_path)
-    report.update({"input": str(rigged_path), "motion": str(motion_path), "output": str(output_path)})
+    result.report.update({"input": str(rigged_path), "motion": str(motion_path),
+                          "output": str(output_path)})
     if report_path:
-        write_report(report, report_path)
-    return report
+        write_report(result.report, report_path)
+    return result
 
 
 def animate_file(input_path, motion_path, output_path, *, markers=None, mesh=None, options=None,
                  joint_map=None, fps=None, in_place=False, foot_fix=True, report_path=None,
                  overwrite=False, progress=None):
     """Rig and retarget in one go: a USD asset with markers and a BVH clip in, an animated,
-    skinned character out. Returns ``{"rig": ..., "retarget": ...}`` reports."""
+    skinned character out.
+
+    Returns
+    -------
+    AnimateResult
+    """
     from .usd.output import check_output_path, save_layer, stage_to_write
 
     check_output_path(output_path, inputs=[input_path, motion_path], overwrite=overwrite)
     stage = stage_to_write(input_path, output_path)
     rigged = rig(stage, markers=markers, mesh=mesh, options=options, progress=progress)
     moved = retarget(stage, motion_path, joint_map=joint_map, fps=fps, in_place=in_place,
-                     foot_fix=foot_fix, skeleton=rigged.skeleton_path, progress=progress).report
+                     foot_fix=foot_fix, skeleton=rigged.skeleton_path, progress=progress)
     save_layer(stage.GetRootLayer(), output_path)
-    report = {"rig": rigged.report, "retarget": moved, "input": str(input_path),
+    report = {"rig": rigged.report, "retarget": moved.report, "input": str(input_path),
               "motion": str(motion_path), "output": str(output_path)}
     if report_path:
         write_report(report, report_path)
-    return report
+    return AnimateResult(rigged, moved, report, rigged.warnings + moved.warnings)
 
 
 def demo(folder="kinskel_demo", *, motion=None, progress=None):
@@ -377,8 +329,7 @@ def demo(folder="kinskel_demo", *, motion=None, progress=None):
 
     Returns
     -------
-    dict
-        Paths written (``asset``, ``motion``, ``usda``, ``usdz``, ``report``) and the reports.
+    DemoResult
     """
     from .files import write_text
     from .motion.bvh import format_bvh
@@ -396,20 +347,21 @@ def demo(folder="kinskel_demo", *, motion=None, progress=None):
         motion = folder / "walk.bvh"
         write_text(motion, format_bvh(walk_cycle(joints)))
     usda, usdz = folder / "demo.usda", folder / "demo.usdz"
-    report = animate_file(asset, motion, usda, report_path=folder / "demo.json", overwrite=True,
-                          progress=progress)
+    animated = animate_file(asset, motion, usda, report_path=folder / "demo.json",
+                            overwrite=True, progress=progress)
     from .usd.output import copy_as
 
     copy_as(usda, usdz)
     pictures = []
     try:
-        from .pictures import preview_file
+        from .preview import preview_file
 
         preview_file(usda, folder / "demo.png")
         preview_file(usda, folder / "demo_walk.png", frames=8)
         pictures = [str(folder / "demo.png"), str(folder / "demo_walk.png")]
     except KinskelError as error:  # matplotlib missing: the pictures are an optional extra
         warnings.warn(f"no pictures: {error}")
-    return {"asset": str(asset), "motion": str(motion), "usda": str(usda), "usdz": str(usdz),
-            "report": str(folder / "demo.json"), "pictures": pictures, **report}
+    paths = {"asset": str(asset), "motion": str(motion), "usda": str(usda), "usdz": str(usdz),
+             "report": str(folder / "demo.json"), "pictures": pictures}
+    return DemoResult(paths, animated, {**paths, **animated.report}, list(animated.warnings))
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from .geometry.correspondence import markers_seen_from
-from .geometry.humanoid import make_humanoid
+from .geometry.sample_body import make_humanoid
 from .geometry.surface import triangulate
 from .model import Markers, PolygonMesh
 

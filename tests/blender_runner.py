@@ -1,7 +1,8 @@
 """Blender (PyPI ``bpy``) in a virtual environment of its own, run in a separate process.
 
 It carries its own USD and pins its own numpy, so it never shares the test's interpreter.
-``$KINSKEL_BLENDER_VENV`` (default ``.venv-blender`` in the checkout) holds it.
+``$KINSKEL_BLENDER_VENV`` holds it (default: ``blender-venv`` in the user's cache folder,
+``$XDG_CACHE_HOME/kinskel_usd`` or ``~/.cache/kinskel_usd``, outside the checkout).
 """
 import json
 import os
@@ -12,8 +13,8 @@ from pathlib import Path
 import numpy as np
 
 DUMP = Path(__file__).with_name("blender_dump.py")
-VENV = Path(os.environ.get("KINSKEL_BLENDER_VENV",
-                           Path(__file__).resolve().parents[1] / ".venv-blender"))
+_CACHE = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "kinskel_usd"
+VENV = Path(os.environ.get("KINSKEL_BLENDER_VENV", _CACHE / "blender-venv"))
 PYTHON = VENV / "bin" / "python"
 
 

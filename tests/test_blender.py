@@ -2,8 +2,8 @@
 
 Blender (PyPI ``bpy``, Python 3.11) imports the file in a separate process (it carries its
 own USD and pins its own numpy). The test installs ``bpy`` into a virtual environment of its
-own, ``$KINSKEL_BLENDER_VENV`` (default ``.venv-blender`` in the checkout), kept for the next
-run; where that cannot be done it skips, unless ``KINSKEL_REQUIRE_BLENDER=1`` (set by CI)
+own, ``$KINSKEL_BLENDER_VENV`` (default ``~/.cache/kinskel_usd/blender-venv``, outside the
+checkout), kept for the next run; where that cannot be done it skips, unless ``KINSKEL_REQUIRE_BLENDER=1`` (set by CI)
 makes it fail.
 """
 import os
@@ -16,6 +16,8 @@ from kinskel_usd.cli.main import main
 from blender_runner import (PYTHON, blender_objects, bound_mesh, group_weights, has_bpy,
                             install_bpy)
 from deformation_figures import BENDS, agreement
+
+pytestmark = pytest.mark.slow
 
 Y_UP_TO_Z_UP = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]], float)
 

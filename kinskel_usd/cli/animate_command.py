@@ -26,7 +26,8 @@ def run(args):
         report = animate_file(args.input, args.motion, args.output, markers=args.markers,
                               mesh=args.mesh, joint_map=args.map, fps=args.fps,
                               in_place=args.in_place, foot_fix=not args.no_foot_fix,
-                              report_path=args.report, overwrite=args.overwrite, progress=progress)
+                              report_path=args.report, overwrite=args.overwrite,
+                              progress=progress).report
     if not args.quiet:
         moved = report["retarget"]
         print(f"wrote {args.output}: {len(report['rig']['joints'])} joints, {moved['frames']} "

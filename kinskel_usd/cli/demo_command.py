@@ -19,7 +19,7 @@ def run(args):
     from .progress import progress_for
 
     with progress_for(args) as progress:
-        done = demo(args.output, motion=args.motion, progress=progress)
+        done = demo(args.output, motion=args.motion, progress=progress).report
     if args.report:
         from ..api import write_report
 

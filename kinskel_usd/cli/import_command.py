@@ -24,12 +24,10 @@ def run(args):
 
     from ..api import write_report
 
-    paths = import_mesh(args.mesh, args.output, markers=args.markers, up_axis=args.up_axis,
-                        meters_per_unit=args.meters_per_unit, overwrite=args.overwrite)
+    result = import_mesh(args.mesh, args.output, markers=args.markers, up_axis=args.up_axis,
+                         meters_per_unit=args.meters_per_unit, overwrite=args.overwrite)
     if args.report:
-        write_report({"input": args.mesh, "output": args.output, "meshes": paths,
-                      "markers": args.markers, "up_axis": args.up_axis.upper(),
-                      "meters_per_unit": args.meters_per_unit}, args.report)
+        write_report(result.report, args.report)
     if not args.quiet:
-        print(f"wrote {args.output} ({', '.join(paths)})")
+        print(f"wrote {args.output} ({', '.join(result.meshes)})")
     return 0

@@ -33,12 +33,10 @@ def run(args):
             raise BadInputError(f"joint {joint!r}: {degrees!r} is not an angle in degrees") from None
     from ..api import write_report
 
-    path = pose_file(args.input, args.output, turns, skeleton=args.skeleton,
-                     overwrite=args.overwrite)
+    result = pose_file(args.input, args.output, turns, skeleton=args.skeleton,
+                       overwrite=args.overwrite)
     if args.report:
-        write_report({"input": args.input, "output": args.output, "animation": path,
-                      "turns": [{"joint": j, "axis": a, "degrees": d} for j, a, d in turns]},
-                     args.report)
+        write_report(result.report, args.report)
     if not args.quiet:
-        print(f"wrote {args.output}: pose {path} at frame 1")
+        print(f"wrote {args.output}: pose {result.animation} at frame 1")
     return 0

@@ -19,7 +19,7 @@ def add_parser(sub):
 
 
 def run(args):
-    from ..pictures import preview_file
+    from ..preview import preview_file
 
     from ..api import write_report
 

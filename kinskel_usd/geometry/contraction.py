@@ -20,7 +20,7 @@ import scipy.sparse.linalg as spla
 from ..errors import ContractionError
 from ..options import ContractionOptions
 from .laplacian import cotangent_laplacian, one_ring_areas
-from .surface import edge_uses, enclosed_volume
+from .surface import enclosed_volume, is_closed
 
 #: Contraction counts as started once the area is below this fraction of the original;
 #: only then may a rising area stop it (noise on dirty meshes makes the area wobble first).
@@ -68,11 +68,6 @@ class Contraction:
             "stop_reason": self.stop_reason,
             "contracted": self.contracted,
         }
-
-
-def is_closed(triangles):
-    """Whether every edge is shared by exactly two triangles."""
-    return bool((edge_uses(triangles)[1] == 2).all())
 
 
 def contract(vertices, triangles, *, options=None, progress=None, keep_iterates=False):

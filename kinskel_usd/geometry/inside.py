@@ -1,4 +1,10 @@
-"""Inside/outside of a closed surface on a voxel grid, by scanline parity along z."""
+"""Inside/outside of a closed surface on a voxel grid, by scanline parity along z.
+
+Kept over trimesh's voxeliser because it is measured faster and closer: on the 13k-vertex
+MakeHuman body at 128 cells, 0.015 s against 0.46 s for ``Trimesh.voxelized(pitch).fill()``,
+which also fills 10.2 % of the box where the body holds 8.0 % (its hole filling closes the
+gaps between limbs); 2026-12-16, this project's 2-core machine.
+"""
 from __future__ import annotations
 
 import numpy as np

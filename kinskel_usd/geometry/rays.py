@@ -1,4 +1,10 @@
-"""Rays against triangle surfaces."""
+"""Rays against triangle surfaces.
+
+Own code rather than trimesh's ray queries: those need the optional ``rtree`` package (or
+Embree) for their triangle tree, which is not a dependency; this caster tests only the
+triangles whose bounding sphere the line passes (1.2 ms a ray on the 13k-vertex MakeHuman
+body, 2026-12-16) and merges the hits a shared edge or vertex gives twice.
+"""
 from __future__ import annotations
 
 import numpy as np

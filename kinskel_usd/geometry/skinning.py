@@ -4,6 +4,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..skeleton_tree import children_lists
+from .bone_heat import top_influences
+from .closest import closest_points
 
 
 def _point_segment_distance(points, a, b):
@@ -80,3 +82,35 @@ def linear_blend_skinning(points, bind_transforms, pose_transforms, indices, wei
         moved = np.einsum("nij,nj->ni", skin[indices[:, slot]], homogeneous)[:, :3]
         out += weights[:, slot:slot + 1] * moved
     return out
+
+
+def carried_weights(vertices, triangles, indices, weights, points, joint_count, *,
+                    max_influences=4):
+    """Weights for other points (clothes, eyes, hair cards) from the closest point of a
+    skinned surface: the surface's weights there, interpolated across its triangle.
+
+    Parameters
+    ----------
+    vertices : (v, 3) float64 ndarray
+    triangles : (t, 3) int64 ndarray
+    indices, weights : (v, s) ndarrays
+        The surface's influences.
+    points : (n, 3) float64 ndarray
+        In the surface's space and units.
+    joint_count : int
+    max_influences : int
+
+    Returns
+    -------
+    indices, weights : (n, max_influences) ndarrays
+        Sorted by decreasing weight, rows summing to 1.
+    """
+    triangle, barycentric, _ = closest_points(vertices, triangles, points)
+    dense = np.zeros((len(points), joint_count))
+    corners = triangles[triangle]
+    slots = indices.shape[1]
+    rows = np.repeat(np.arange(len(points))[:, None], slots, axis=1)
+    for corner in range(3):
+        np.add.at(dense, (rows, indices[corners[:, corner]]),
+                  barycentric[:, corner:corner + 1] * weights[corners[:, corner]])
+    return top_influences(dense, max_influences)

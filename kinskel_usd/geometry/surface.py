@@ -169,6 +169,11 @@ def edge_uses(triangles):
     return np.stack([keys // stride, keys % stride], axis=1), counts
 
 
+def is_closed(triangles):
+    """Whether every edge is shared by exactly two triangles."""
+    return bool((edge_uses(triangles)[1] == 2).all())
+
+
 def unique_edges(triangles):
     """Undirected edges ``(e, 2)`` with ``e[:, 0] < e[:, 1]``."""
     return edge_uses(triangles)[0]

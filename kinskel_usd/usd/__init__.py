@@ -1,1 +1,7 @@
-"""The only package that imports ``pxr``: reading meshes and markers, writing UsdSkel."""
+"""The only package that imports ``pxr``: reading meshes and markers, writing UsdSkel.
+
+Importing it registers the ``KinskelJointMarkerAPI`` schema with usd-core (idempotent).
+"""
+from .schema import register as _register_schema
+
+_register_schema()

@@ -3,7 +3,6 @@ import os
 import re
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +15,7 @@ from kinskel_usd.motion.walk_cycle import walk_cycle
 from kinskel_usd.sample import sample_humanoid
 from usdcheck import assert_valid_usdskel
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_walk_cycle_round_trips_through_bvh_and_walks():
@@ -56,6 +55,7 @@ def _readme_first_command():
     return commands[0]
 
 
+@pytest.mark.slow
 def test_readme_first_command_works_in_a_fresh_environment(tmp_path):
     """A clean copy of the checkout, a new virtual environment, the README's command."""
     if os.environ.get("KINSKEL_SKIP_FRESH_ENV") == "1":
@@ -79,4 +79,3 @@ def test_readme_first_command_works_in_a_fresh_environment(tmp_path):
     for name in ("demo.usda", "demo.usdz"):
         assert_valid_usdskel(folder / name)
     assert (folder / "demo.png").stat().st_size > 10000
-    assert sys.executable  # the checks above ran in this environment, the job in the new one

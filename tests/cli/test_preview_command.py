@@ -6,7 +6,7 @@ pytest.importorskip("matplotlib")
 from matplotlib.image import imread  # noqa: E402
 
 from kinskel_usd.cli.main import main  # noqa: E402
-from kinskel_usd.preview import JOINT, MESH_DARK, MESH_LIGHT  # noqa: E402
+from kinskel_usd.drawing import JOINT, MESH_DARK, MESH_LIGHT  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -22,7 +22,7 @@ def _near(image, x, y, colour, radius=2, tolerance=0.08):
 
 
 def test_still_shows_every_joint_inside_the_image_and_on_the_mesh(demo):
-    from kinskel_usd.pictures import preview_file
+    from kinskel_usd.preview import preview_file
 
     still, bare = demo / "still.png", demo / "bare.png"
     pixels = preview_file(demo / "demo.usda", still)
@@ -35,7 +35,7 @@ def test_still_shows_every_joint_inside_the_image_and_on_the_mesh(demo):
         for x, y in points:
             assert _near(image, x, y, JOINT), (view, x, y)
     # the same picture without the skeleton: under every joint dot is the mesh's grey
-    from kinskel_usd import preview
+    from kinskel_usd import drawing
     from pxr import Usd, UsdGeom
 
     stage = Usd.Stage.Open(str(demo / "demo.usda"))
@@ -48,7 +48,7 @@ def test_still_shows_every_joint_inside_the_image_and_on_the_mesh(demo):
     from kinskel_usd.usd.read import find_skeleton, read_skeleton
 
     skeleton = read_skeleton(find_skeleton(stage))
-    plain = preview.skeleton_picture(bare, points3d, triangles, skeleton.positions, skeleton.parents,
+    plain = drawing.skeleton_picture(bare, points3d, triangles, skeleton.positions, skeleton.parents,
                                      skeleton.names, up=[0, 1, 0], front=[0, 0, 1], skeleton=False,
                                      title="/Humanoid/Body")
     image = imread(bare)
@@ -70,7 +70,7 @@ def test_motion_sheet_gif_and_contraction_pictures(demo):
 
 
 def test_preview_of_an_unrigged_file_shows_its_markers(demo):
-    from kinskel_usd.pictures import preview_file
+    from kinskel_usd.preview import preview_file
 
     pixels = preview_file(demo / "humanoid.usda", demo / "markers.png")
     assert len(pixels["front"]) == 19

@@ -17,7 +17,7 @@ import pytest
 
 from kinskel_usd.model import Markers, PolygonMesh
 from kinskel_usd.options import RigOptions
-from kinskel_usd.rigging import rig_mesh
+from kinskel_usd.pipeline.rig import rig_mesh
 from deformation_figures import BENDS, deformation
 from realdata import body, clicked_markers
 

@@ -18,7 +18,7 @@ hypothesis = pytest.importorskip("hypothesis")
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SAMPLE = ROOT / "samples" / "humanoid.usda"
 WALK = DATA / "motion/makehuman/walk1.bvh"
 #: Examples per fuzz test: 150 in CI; benchmarks/fuzz.py runs more through the variable.
@@ -171,7 +171,7 @@ def test_same_skeleton_at_any_scale_and_up_axis():
 
     from kinskel_usd.model import Markers, PolygonMesh
     from kinskel_usd.options import RigOptions
-    from kinskel_usd.rigging import rig_mesh
+    from kinskel_usd.pipeline.rig import rig_mesh
     from kinskel_usd.sample import sample_humanoid
 
     mesh, markers, _ = sample_humanoid()

@@ -8,7 +8,7 @@ from kinskel_usd.model import Markers, PolygonMesh
 from kinskel_usd.motion.bvh import read_bvh, world_transforms
 from kinskel_usd.motion.foot_contacts import skate_ratio
 from kinskel_usd.motion.retarget import retarget
-from kinskel_usd.rigging import rig_mesh
+from kinskel_usd.pipeline.rig import rig_mesh
 from motion_figures import segment_angles
 from realdata import DATA, body, clicked_markers
 

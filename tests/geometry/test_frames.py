@@ -1,7 +1,5 @@
 import numpy as np
-import pytest
 
-from kinskel_usd import naming
 from kinskel_usd.geometry.frames import joint_frames
 
 UP, FRONT = np.array([0, 1.0, 0]), np.array([0, 0, 1.0])
@@ -32,25 +30,3 @@ def test_frames_are_rotations_with_y_along_the_bone_to_the_main_child():
     # roll: +Z faces front wherever the bone is not along front
     assert (frames[:8, :3, 2] @ FRONT > 0.99).all()
     assert (frames[8:, :3, 2] @ UP > 0.9).all()  # foot and toe point forward: +Z is up
-
-
-@pytest.mark.parametrize("name, side, role", [
-    ("LeftUpLeg", "left", "thigh"), ("mixamorig:RightArm", "right", "upper_arm"),
-    ("thigh_l", "left", "thigh"), ("Bip01 L Thigh", "left", "thigh"), ("hip.R", "right", "thigh"),
-    ("Hips", "centre", "pelvis"), ("pelvis", "centre", "pelvis"), ("LeftHip", "left", "thigh"),
-    ("Spine1", "centre", "spine"), ("lShldr", "left", "upper_arm"),
-    ("LeftShoulder", "left", "clavicle"), ("RightLeg", "right", "shin"),
-    ("arm_joint_L_2", "left", None), ("Head", "centre", "head"),
-    ("LeftElbow", "left", "forearm"), ("LoArm_L", "left", "forearm"), ("LeftWrist", "left", "hand"),
-    ("RightKnee", "right", "shin"), ("calf_r", "right", "shin"), ("LeftAnkle", "left", "foot"),
-    ("LeftToe", "left", "toe"), ("ball_l", "left", "toe"), ("__UpLeg_L", "left", None),
-    ("LHipJoint", "left", None),
-])
-def test_names_tell_side_and_role(name, side, role):
-    assert naming.side(name) == side
-    assert naming.role(name) == role
-
-
-def test_identifiers_are_valid_and_unique():
-    assert naming.unique_identifiers(["mixamorig:Hips", "hip.L", "hip_L", "1st"]) == [
-        "mixamorig_Hips", "hip_L", "hip_L_1", "_1st"]

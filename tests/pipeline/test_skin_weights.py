@@ -12,7 +12,7 @@ from kinskel_usd.skeleton_tree import topological_order
 from kinskel_usd.geometry.surface import prepare_surface
 from kinskel_usd.model import Markers, PolygonMesh
 from kinskel_usd.options import RigOptions
-from kinskel_usd.rigging import rig_mesh
+from kinskel_usd.pipeline.rig import rig_mesh
 from realdata import BODIES, MESHES, body, clicked_markers, need_data
 
 RIGGED = tuple(BODIES)  # every body of ../shared/data/meshes (the robot has its own test)

@@ -2,7 +2,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from kinskel_usd.geometry.humanoid import make_humanoid
+from kinskel_usd.geometry.sample_body import make_humanoid
 from kinskel_usd.geometry.surface import enclosed_volume, triangulate
 
 

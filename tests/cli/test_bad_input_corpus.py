@@ -21,7 +21,7 @@ from kinskel_usd.sample import sample_humanoid
 from kinskel_usd.usd.asset import build_asset
 from usdcheck import assert_valid_usdskel
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _kinskel(*arguments, cwd):

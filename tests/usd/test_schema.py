@@ -58,7 +58,7 @@ def test_file_is_readable_without_the_plugin(tmp_path):
 
 def test_installed_package_registers_its_schema(tmp_path):
     """Run from outside the checkout, so that the installed package (if any) is imported."""
-    script = ("import kinskel_usd; from pxr import Usd; print(kinskel_usd.__file__); "
+    script = ("import kinskel_usd.usd; from pxr import Usd; print(kinskel_usd.__file__); "
               "print(Usd.SchemaRegistry().FindAppliedAPIPrimDefinition('KinskelJointMarkerAPI') "
               "is not None)")
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,

@@ -10,7 +10,7 @@ import pytest
 
 from kinskel_usd.model import Markers, PolygonMesh
 from kinskel_usd.options import RigOptions
-from kinskel_usd.rigging import rig_mesh
+from kinskel_usd.pipeline.rig import rig_mesh
 from kinskel_usd.sample import sample_humanoid
 from realdata import BODIES, CMU_PARENTS, LIMBS, MARKED, TRUNK, body, clicked_markers
 

@@ -95,7 +95,7 @@ def test_committed_sample_is_what_the_generator_writes(tmp_path):
     import numpy as np
     from pxr import Usd, UsdGeom
 
-    committed = Path(__file__).resolve().parents[1] / "samples" / "humanoid.usda"
+    committed = Path(__file__).resolve().parents[2] / "samples" / "humanoid.usda"
     assert main(["--quiet", "sample", "-o", str(tmp_path)]) == 0
     meshes = []
     for path in (committed, tmp_path / "humanoid.usda"):

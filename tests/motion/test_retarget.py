@@ -36,7 +36,7 @@ def rigged(tmp_path_factory):
 def retargeted(request, rigged):
     folder, rig = rigged
     output = folder / (request.param.replace("/", "_") + ".usda")
-    report = kinskel_usd.retarget_file(rig, MOTION / request.param, output)
+    report = kinskel_usd.retarget_file(rig, MOTION / request.param, output).report
     return request.param, rig, output, report
 
 
@@ -187,7 +187,7 @@ def test_fps_override_and_joint_map_file(rigged, tmp_path):
     assert auto.pairs == {"Hips": "Hips", "LeftUpLeg": "LeftUpLeg"}
     mapping.write_text(json.dumps({"Hips": "Hips", "LeftLeg": "LeftLeg"}))
     report = kinskel_usd.retarget_file(rig, MOTION / "cmu_cgspeed/02_01_walk.bvh",
-                                       tmp_path / "out.usda", joint_map=mapping, fps=60)
+                                       tmp_path / "out.usda", joint_map=mapping, fps=60).report
     assert report["map"] == {"Hips": "Hips", "LeftLeg": "LeftLeg"} and report["fps"] == 60
     assert "RightLeg" in report["unmapped_target"]
     assert Usd.Stage.Open(str(tmp_path / "out.usda")).GetTimeCodesPerSecond() == 60

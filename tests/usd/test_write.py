@@ -97,7 +97,7 @@ def test_report_lists_joints_contraction_and_timings(rigged, imported):
     assert hips["parent"] is None and len(hips["position"]) == 3
     assert report["contraction"]["iterations"] >= 1
     assert 0 < report["contraction"]["area_ratio"] < 0.1
-    for stage in ("contraction", "joints", "graph", "read", "save"):
+    for stage in ("contract", "place", "tree", "weights", "read", "save"):
         assert report["timings_s"][stage] >= 0
 
 

@@ -1,31 +1,25 @@
 """Re-rigging after markers changed reuses the contraction."""
-import time
 
 import numpy as np
 
 from kinskel_usd.model import Markers
 from kinskel_usd.options import RigOptions
-from kinskel_usd.rigging import rig_mesh
+from kinskel_usd.pipeline.rig import rig_mesh
 from kinskel_usd.sample import sample_humanoid
 
 
 def test_moving_adding_and_removing_markers_reuses_the_contraction(tmp_path):
     mesh, markers, _ = sample_humanoid()
     options = RigOptions(cache_dir=str(tmp_path / "cache"))
-    started = time.perf_counter()
     first = rig_mesh(mesh, markers, options=options)
-    first_time = time.perf_counter() - started
     assert first.report.cache == "miss"
 
     positions = markers.positions.copy()
     knee = markers.names.index("LeftLeg")
     positions[knee] += [0, 0.03, 0]  # the knee marker clicked 3 cm higher
-    started = time.perf_counter()
     moved = rig_mesh(mesh, Markers(markers.names, positions), options=options)
-    second_time = time.perf_counter() - started
-    assert moved.report.cache == "hit"
+    assert moved.report.cache == "hit"  # how much faster: benchmarks/bench_rig.py
     assert moved.report.contraction == first.report.contraction
-    assert second_time < 0.6 * first_time
     old = dict(zip(first.marker_names, first.skeleton.positions))["LeftLeg"]
     new = dict(zip(moved.marker_names, moved.skeleton.positions))["LeftLeg"]
     assert 0.02 < new[1] - old[1] < 0.04

@@ -1,0 +1,277 @@
+"""The rig as stages: mesh + markers -> skeleton + skin weights.
+
+    intake    mesh                                   -> Surface (triangles, welded, unit size)
+    contract  surface                                -> Contraction (cached on disk)
+    place     surface, contract, markers, roles, up  -> JointPlacement
+    tree      surface, contract, place, markers, roles -> JointTree (clusters, links, parents)
+    frames    place, tree                            -> (k, 4, 4) joint frames
+    weights   surface, contract, tree, frames        -> SkinWeights per surface vertex
+    skeleton  mesh, markers, surface, tree, frames, weights -> MeshRig (input units, joints
+                                                        ordered parents first)
+
+Every stage is a plain function of plain data (no USD, no timing, caching or warning
+capture: :func:`~kinskel_usd.pipeline.runner.run_stages` does those). Roles and sides are
+read from the marker names once, in :func:`rig_mesh`, and passed down as arrays. To swap a
+stage (a proxy contraction for big scans) or add one (markers proposed from the mesh),
+give :func:`rig_mesh` other ``stages``, made with
+:func:`~kinskel_usd.pipeline.runner.replace_stage` or
+:func:`~kinskel_usd.pipeline.runner.insert_stage` from :data:`RIG_STAGES`.
+"""
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import naming
+from ..errors import BadInputError
+from ..geometry.bone_heat import bone_heat_weights, skeleton_bones
+from ..geometry.contraction import contract as contract_surface
+from ..geometry.correspondence import place_joints
+from ..geometry.frames import joint_frames
+from ..geometry.inside import InsideGrid
+from ..geometry.skeleton_graph import (cluster_links, connect_components, joint_clusters,
+                                       joint_tree, root_joint)
+from ..geometry.skinning import carried_weights, rigid_weights
+from ..geometry.surface import is_closed, prepare_surface
+from ..model import Markers, PolygonMesh, RigReport, Skeleton, SkinWeights
+from ..options import RigOptions
+from ..skeleton_tree import reindexed, topological_order
+from .runner import Stage, recorded_warnings, run_stages
+from .stage_cache import StageCache
+
+#: Fewest markers that make a skeleton (one bone).
+MIN_MARKERS = 2
+
+
+@dataclass(frozen=True)
+class JointTree:
+    """What the ``tree`` stage found, joints indexed as the markers are.
+
+    Attributes
+    ----------
+    labels : (v,) int64 ndarray
+        The joint cluster of every surface vertex.
+    links : (k, k) bool ndarray
+        Joints whose clusters touch (and links made by distance, with a warning).
+    root : int
+    parents : (k,) int64 ndarray
+        -1 for the root.
+    order : (k,) int64 ndarray
+        Parents before children.
+    """
+
+    labels: np.ndarray
+    links: np.ndarray
+    root: int
+    parents: np.ndarray
+    order: np.ndarray
+
+
+@dataclass(frozen=True)
+class MeshRig:
+    """What :func:`rig_mesh` returns.
+
+    Attributes
+    ----------
+    skeleton : Skeleton
+        Joint names are the markers' names made valid, unique USD identifiers.
+    marker_names : tuple of str
+        The markers' own names, in skeleton order.
+    weights : SkinWeights
+        Per input point.
+    report : RigReport
+    surface : Surface
+        The cleaned body surface the weights were computed on (normalised units).
+    surface_weights : SkinWeights
+        Per surface vertex, joints in skeleton order.
+    """
+
+    skeleton: Skeleton
+    marker_names: tuple
+    weights: SkinWeights
+    report: RigReport
+    surface: object = None
+    surface_weights: SkinWeights = None
+
+    def carried_weights(self, points, max_influences=4):
+        """Weights for other points (clothes, eyes, hair cards), from the closest point of
+        the body's surface (see :func:`~kinskel_usd.geometry.skinning.carried_weights`).
+
+        Parameters
+        ----------
+        points : (n, 3) float64 ndarray
+            In the same space and units as the body mesh.
+        """
+        return SkinWeights(*carried_weights(
+            self.surface.vertices, self.surface.triangles, self.surface_weights.indices,
+            self.surface_weights.weights, self.surface.to_normalised(points),
+            len(self.skeleton.names), max_influences=max_influences))
+
+
+def intake(mesh, *, options):
+    """The body's polygons as a clean triangle surface in normalised units."""
+    surface = prepare_surface(mesh.points, mesh.face_counts, mesh.face_indices, name=mesh.name)
+    if surface.dropped_triangles:
+        warnings.warn(f"{mesh.name}: dropped {surface.dropped_triangles} degenerate triangle(s)")
+    return surface
+
+
+def contract(surface, *, options, progress=None):
+    """The surface contracted to its curve skeleton (Au et al. 2008)."""
+    return contract_surface(surface.vertices, surface.triangles, options=options.contraction,
+                            progress=progress)
+
+
+def place(surface, contracted, markers, roles, up, *, options):
+    """Each marker's joint inside the body."""
+    return place_joints(surface.vertices, surface.triangles, contracted.vertices,
+                        surface.to_normalised(markers.positions), roles,
+                        up=np.asarray(up, dtype=np.float64), neighbours=options.neighbours,
+                        names=markers.names)
+
+
+def tree(surface, contracted, placement, markers, roles, *, options):
+    """Clusters of contracted vertices, their links, and the kinematic tree."""
+    labels = joint_clusters(surface.vertices, surface.triangles, contracted.vertices,
+                            placement.seeds)
+    links = cluster_links(surface.triangles, labels, len(roles))
+    links = connect_components(placement.positions, links, markers.names)
+    root = root_joint(roles, placement.positions, links)
+    parents = joint_tree(placement.positions, links, root, roles)
+    return JointTree(labels, links, root, parents, topological_order(parents, root))
+
+
+def frames(placement, joints, *, options):
+    """Joint-to-world matrices (normalised units): +Y along the bone, +Z to the front."""
+    return joint_frames(placement.positions, joints.parents, joints.order,
+                        up=placement.axes.up, front=placement.axes.front)
+
+
+def weights(surface, contracted, joints, joint_frames_, *, options, progress=None):
+    """Skin weights per surface vertex: bone heat, or every vertex on its nearest bone."""
+    if progress:
+        progress(0, 1, f"{options.weights} skin weights")
+    lengths = leaf_lengths(surface.vertices, joints.labels, joint_frames_, joints.parents)
+    if options.weights == "rigid":
+        driver = rigid_weights(contracted.vertices, joints.labels, joint_frames_, joints.parents,
+                               leaf_length=float(np.median(lengths)))
+        return SkinWeights(driver[:, None], np.ones((len(driver), 1)))
+    bones = skeleton_bones(joint_frames_, joints.parents, lengths)
+    inside = InsideGrid(surface.vertices, surface.triangles) if is_closed(surface.triangles) else None
+    indices, values, unseen = bone_heat_weights(surface.vertices, surface.triangles, bones,
+                                                len(joints.parents), inside=inside,
+                                                max_influences=options.max_influences)
+    if inside is None:
+        warnings.warn("the mesh is not closed: bone heat treats every bone as visible")
+    elif unseen > 0.25 * len(surface.vertices):
+        warnings.warn(f"{unseen} vertices see no bone through the body; they follow the nearest")
+    if progress:
+        progress(1, 1, f"{options.weights} skin weights")
+    return SkinWeights(indices, values)
+
+
+def leaf_lengths(vertices, labels, frames, parents):
+    """How far each leaf joint's cluster reaches along its +Y (the head to its crown, the
+    hand to its fingertips); the median bone length where the cluster says nothing."""
+    positions = frames[:, :3, 3]
+    bones = [np.linalg.norm(positions[j] - positions[p]) for j, p in enumerate(parents) if p >= 0]
+    fallback = float(np.median(bones)) if bones else 1.0
+    lengths = np.full(len(parents), fallback)
+    for j in range(len(parents)):
+        reach = (vertices[labels == j] - positions[j]) @ frames[j, :3, 1]
+        if len(reach) and reach.max() > 0:
+            lengths[j] = float(reach.max())
+    return lengths
+
+
+def skeleton(mesh, markers, surface, placement, joints, joint_frames_, skin, *, options):
+    """The skeleton in the input's units with its joints ordered parents first, and the
+    weights per input point."""
+    order = joints.order
+    new_index = np.empty(len(order), dtype=np.int64)
+    new_index[order] = np.arange(len(order))
+    parents = reindexed(joints.parents, order)
+    world = joint_frames_[order].copy()
+    world[:, :3, 3] = surface.to_input_units(world[:, :3, 3])
+    names = tuple(naming.unique_identifiers([markers.names[j] for j in order]))
+    report = RigReport(mesh=mesh.name)
+    report.joints = [
+        {"name": names[i], "marker": markers.names[j],
+         "parent": names[parents[i]] if parents[i] >= 0 else None,
+         "position": world[i, :3, 3].tolist(), "placement": placement.methods[j]}
+        for i, j in enumerate(order)]
+    return MeshRig(Skeleton(names, parents, world), tuple(markers.names[j] for j in order),
+                   SkinWeights(new_index[skin.indices[surface.point_vertex]],
+                               skin.weights[surface.point_vertex]),
+                   report, surface, SkinWeights(new_index[skin.indices], skin.weights))
+
+
+#: The rig's stages, in order (see the module docstring).
+RIG_STAGES = (
+    Stage("intake", intake, ("mesh",)),
+    Stage("contract", contract, ("intake",), option_fields=("contraction",), cached=True,
+          reports_progress=True),
+    Stage("place", place, ("intake", "contract", "markers", "roles", "up"),
+          option_fields=("neighbours",)),
+    Stage("tree", tree, ("intake", "contract", "place", "markers", "roles")),
+    Stage("frames", frames, ("place", "tree")),
+    Stage("weights", weights, ("intake", "contract", "tree", "frames"),
+          option_fields=("weights", "max_influences"), reports_progress=True),
+    Stage("skeleton", skeleton, ("mesh", "markers", "intake", "place", "tree", "frames",
+                                 "weights")),
+)
+
+
+def rig_mesh(mesh, markers, *, up=(0.0, 1.0, 0.0), options=None, progress=None,
+             stages=RIG_STAGES):
+    """Build a skeleton inside a mesh from surface markers and bind the mesh to it.
+
+    Parameters
+    ----------
+    mesh : PolygonMesh
+        Points in the space the markers are given in (world space, input units).
+    markers : Markers
+    up : (3,) array_like
+        The asset's up direction.
+    options : RigOptions, optional
+    progress : callable(done, total, message), optional
+    stages : sequence of Stage
+        Default :data:`RIG_STAGES`; the last one must return a :class:`MeshRig`.
+
+    Returns
+    -------
+    MeshRig
+        Its report holds the joints, the contraction figures, the time of every stage, the
+        cache use and the warnings.
+
+    Raises
+    ------
+    BadInputError
+        Too few markers, or a mesh that cannot be used.
+    """
+    options = options or RigOptions()
+    if not isinstance(mesh, PolygonMesh) or not isinstance(markers, Markers):
+        raise TypeError("rig_mesh takes a PolygonMesh and Markers")
+    if len(markers) < MIN_MARKERS:
+        raise BadInputError(f"{mesh.name}: {len(markers)} marker(s) given; a skeleton needs at "
+                            f"least {MIN_MARKERS}")
+    inputs = {"mesh": mesh, "markers": markers, "roles": naming.joint_roles(markers.names),
+              "up": np.asarray(up, dtype=np.float64)}
+    cache = StageCache(options.cache_dir) if options.use_cache else None
+    with recorded_warnings() as caught:
+        run = run_stages(stages, inputs, options=options, progress=progress, cache=cache)
+        result = run[stages[-1].name]
+        contracted = run.results.get("contract")
+        if contracted is not None and not contracted.contracted:
+            warnings.warn(f"{mesh.name}: the mesh contracted only to area ratio "
+                          f"{contracted.area_ratio:.3g} ({contracted.stop_reason}); joints in "
+                          "limbs may sit off-centre")
+    report = result.report
+    if contracted is not None:
+        report.contraction = contracted.summary()
+        report.cache = run.cache("contract")
+    report.timings = run.timings
+    report.warnings = caught
+    return result
