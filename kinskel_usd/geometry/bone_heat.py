@@ -26,10 +26,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import connected_components
 
 from ..skeleton_tree import children_lists
+from .spd_solve import spd_factor
 from .laplacian import cotangent_laplacian, one_ring_areas
 from .surface import enclosed_volume, vertex_normals
 
@@ -217,9 +217,7 @@ def bone_heat_weights(vertices, triangles, bones, joint_count, *, inside=None, m
     area = one_ring_areas(vertices, triangles) / 3
     area = np.maximum(area, 1e-12 * max(area.mean(), 1e-300))
     stiffness = -cotangent_laplacian(vertices, triangles)
-    system = (stiffness + sp.diags(area * heat)).tocsc()
-    factor = spla.splu(system, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                       options={"SymmetricMode": True})
+    factor = spd_factor(stiffness + sp.diags(area * heat))
     sources = np.zeros((n, len(bones.drivers)))
     sources[np.arange(n), bone] = area * heat
     per_bone = factor.solve(sources)

@@ -15,11 +15,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from ..errors import ContractionError
 from ..options import ContractionOptions
 from .laplacian import cotangent_laplacian, one_ring_areas
+from .spd_solve import spd_factor
 from .surface import enclosed_volume, is_closed
 
 #: Contraction counts as started once the area is below this fraction of the original;
@@ -131,9 +131,7 @@ def contract(vertices, triangles, *, options=None, progress=None, keep_iterates=
                                         row_cap=options.row_cap)
         system = (contraction_weight ** 2) * (laplacian.T @ laplacian) + sp.diags(attraction ** 2)
         rhs = (attraction ** 2)[:, None] * current
-        # the system is symmetric positive definite: no pivoting, a symmetric ordering
-        solved = spla.splu(system.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                           options={"SymmetricMode": True}).solve(rhs)
+        solved = spd_factor(system).solve(rhs)
         if not np.isfinite(solved).all():
             if iteration == 1:
                 raise ContractionError("contraction produced non-finite points at the first iteration")
