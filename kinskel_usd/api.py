@@ -73,7 +73,7 @@ def rig(stage, *, markers=None, mesh=None, options=None, progress=None):
                         "bound_meshes": [str(prim.GetPath())] + [str(m.GetPath()) for m in bound],
                         "unbound_meshes": [str(m.GetPath()) for m in skipped]})
     return RigResult(result.skeleton, str(paths.skel_root), str(paths.skeleton),
-                     str(paths.mesh), report_dict, list(caught))
+                     str(paths.mesh), report=report_dict, warnings=list(caught))
 
 
 def _markers(markers):
@@ -159,7 +159,7 @@ def import_mesh(mesh_path, output_path, *, markers=None, up_axis="Y", meters_per
               "markers": None if markers is None or isinstance(markers, (dict, Markers))
               else str(markers), "marker_count": len(found) if found is not None else 0,
               "up_axis": str(up_axis).upper(), "meters_per_unit": meters_per_unit}
-    return ImportResult(written, report["marker_count"], report)
+    return ImportResult(written, report["marker_count"], report=report)
 
 
 def pose_file(input_path, output_path, turns, *, skeleton=None, time=1.0, overwrite=False):
@@ -202,7 +202,7 @@ def pose_file(input_path, output_path, turns, *, skeleton=None, time=1.0, overwr
     save_layer(stage.GetRootLayer(), output_path)
     report = {"input": str(input_path), "output": str(output_path), "animation": str(path),
               "turns": [{"joint": j, "axis": a, "degrees": d} for j, (a, d) in turns.items()]}
-    return PoseResult(str(path), report)
+    return PoseResult(str(path), report=report)
 
 
 def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleton=None,
@@ -263,8 +263,8 @@ def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleto
     report.update({"animation": str(path), "skeleton": str(prim.GetPath()),
                    "start_time_code": times[0], "end_time_code": times[-1],
                    "warnings": list(clip.warnings)})
-    return RetargetResult(str(path), dict(moved.joint_map.pairs), len(times), moved.fps, report,
-                          list(clip.warnings))
+    return RetargetResult(str(path), dict(moved.joint_map.pairs), len(times), moved.fps,
+                          report=report, warnings=list(clip.warnings))
 
 
 def retarget_file(rigged_path, motion_path, output_path, *, joint_map=None, fps=None,
@@ -314,7 +314,7 @@ def animate_file(input_path, motion_path, output_path, *, markers=None, mesh=Non
               "motion": str(motion_path), "output": str(output_path)}
     if report_path:
         write_report(report, report_path)
-    return AnimateResult(rigged, moved, report, rigged.warnings + moved.warnings)
+    return AnimateResult(rigged, moved, report=report, warnings=rigged.warnings + moved.warnings)
 
 
 def demo(folder="kinskel_demo", *, motion=None, progress=None):
@@ -363,5 +363,6 @@ def demo(folder="kinskel_demo", *, motion=None, progress=None):
         warnings.warn(f"no pictures: {error}")
     paths = {"asset": str(asset), "motion": str(motion), "usda": str(usda), "usdz": str(usdz),
              "report": str(folder / "demo.json"), "pictures": pictures}
-    return DemoResult(paths, animated, {**paths, **animated.report}, list(animated.warnings))
+    return DemoResult(paths, animated, report={**paths, **animated.report},
+                      warnings=list(animated.warnings))
 

@@ -11,7 +11,15 @@ from .model import Skeleton
 
 
 @dataclass
-class RigResult:
+class _Result:
+    """What every result carries, as keywords after its own fields."""
+
+    report: dict = field(default_factory=dict, kw_only=True)
+    warnings: list = field(default_factory=list, kw_only=True)
+
+
+@dataclass
+class RigResult(_Result):
     """What :func:`~kinskel_usd.rig` and :func:`~kinskel_usd.rig_file` did.
 
     Attributes
@@ -29,8 +37,6 @@ class RigResult:
     skel_root: str
     skeleton_path: str
     mesh_path: str
-    report: dict = field(default_factory=dict)
-    warnings: list = field(default_factory=list)
 
     @property
     def joints(self):
@@ -38,7 +44,7 @@ class RigResult:
 
 
 @dataclass
-class RetargetResult:
+class RetargetResult(_Result):
     """What :func:`~kinskel_usd.retarget` and :func:`~kinskel_usd.retarget_file` did.
 
     Attributes
@@ -58,46 +64,36 @@ class RetargetResult:
     joint_map: dict
     frames: int
     fps: float
-    report: dict = field(default_factory=dict)
-    warnings: list = field(default_factory=list)
 
 
 @dataclass
-class AnimateResult:
+class AnimateResult(_Result):
     """What :func:`~kinskel_usd.animate_file` did: the rig and the retarget, and a report
     ``{"rig": ..., "retarget": ..., "input": ..., "motion": ..., "output": ...}``."""
 
     rig: RigResult
     retarget: RetargetResult
-    report: dict = field(default_factory=dict)
-    warnings: list = field(default_factory=list)
 
 
 @dataclass
-class ImportResult:
+class ImportResult(_Result):
     """What :func:`~kinskel_usd.import_mesh` wrote: the mesh prims and the marker count."""
 
     meshes: list
     markers: int
-    report: dict = field(default_factory=dict)
-    warnings: list = field(default_factory=list)
 
 
 @dataclass
-class PoseResult:
+class PoseResult(_Result):
     """What :func:`~kinskel_usd.pose_file` wrote: the one-frame SkelAnimation's path."""
 
     animation: str
-    report: dict = field(default_factory=dict)
-    warnings: list = field(default_factory=list)
 
 
 @dataclass
-class DemoResult:
+class DemoResult(_Result):
     """What :func:`~kinskel_usd.demo` wrote: paths (``asset``, ``motion``, ``usda``,
     ``usdz``, ``report`` and ``pictures``) and the animate run."""
 
     paths: dict
     animate: AnimateResult
-    report: dict = field(default_factory=dict)
-    warnings: list = field(default_factory=list)
