@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from kinskel_usd.errors import KinskelError
-from kinskel_usd.options import ContractionOptions, RigOptions
+from kinskel_usd.options import RigOptions
 from kinskel_usd.pipeline.rig import RIG_STAGES, rig_mesh
 from kinskel_usd.pipeline.runner import Stage, insert_stage, replace_stage, run_stages
 from kinskel_usd.pipeline.stage_cache import StageCache

@@ -6,7 +6,7 @@ import textwrap
 import numpy as np
 from pxr import Usd
 
-import kinskel_usd  # noqa: F401  (registers the schema)
+import kinskel_usd.usd  # noqa: F401  (registers the schema)
 from kinskel_usd.model import Markers
 from kinskel_usd.usd.asset import define_markers
 from kinskel_usd.usd.read import read_markers
