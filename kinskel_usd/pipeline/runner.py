@@ -127,7 +127,17 @@ def run_stages(stages, inputs, *, options=None, progress=None, cache=None):
     -------
     Run
     """
-    results, keys, records = dict(inputs), {}, []
+    results, records, made_by, keys = dict(inputs), [], {}, {}
+
+    def key(name):
+        """The cache key of a result (a stage's) or a digest of a run input, computed only
+        when a cached stage asks for it, and once."""
+        if name not in keys:
+            stage = made_by.get(name)
+            keys[name] = (_fingerprint(results[name]) if stage is None else
+                          _stage_key(stage, options, [key(n) for n in stage.inputs]))
+        return keys[name]
+
     names = [stage.name for stage in stages]
     for index, stage in enumerate(stages):
         missing = [name for name in stage.inputs if name not in results]
@@ -137,8 +147,7 @@ def run_stages(stages, inputs, *, options=None, progress=None, cache=None):
         if stage.name in results:
             raise KinskelError(f"stage {stage.name!r}: a result of that name exists already")
         arguments = [results[name] for name in stage.inputs]
-        keys[stage.name] = _stage_key(stage, options, [keys.get(n) or _fingerprint(results[n])
-                                                       for n in stage.inputs])
+        made_by[stage.name] = stage
         started = time.perf_counter()
         with recorded_warnings() as caught:
             if progress:
@@ -147,13 +156,13 @@ def run_stages(stages, inputs, *, options=None, progress=None, cache=None):
             if stage.cached:
                 status = "off" if cache is None else "miss"
                 if cache is not None:
-                    result = cache.load(stage.name, keys[stage.name])
+                    result = cache.load(stage.name, key(stage.name))
                     status = "miss" if result is None else "hit"
             if result is None:
                 extra = {"progress": _part(progress, index, len(stages))} if stage.reports_progress else {}
                 result = stage.run(*arguments, options=options, **extra)
                 if status == "miss":
-                    cache.store(stage.name, keys[stage.name], result)
+                    cache.store(stage.name, key(stage.name), result)
         seconds = time.perf_counter() - started
         log.info("%s: %.3f s%s", stage.name, seconds, f" (cache {status})" if status else "")
         records.append(StageRecord(stage.name, seconds, status, tuple(caught)))
