@@ -47,12 +47,12 @@ def rig(stage, *, markers=None, mesh=None, options=None, progress=None):
         No usable mesh, too few markers, a bad markers file.
     """
     from .usd.character import write_character_rig
-    from .usd.read import choose_mesh, read_markers, read_mesh, stage_name, up_vector
+    from .usd.read import ONLY_MESH, choose_mesh, read_markers, read_mesh, stage_name, up_vector
 
     started = time.perf_counter()
     with recorded_warnings() as caught:
         prim, choice = choose_mesh(stage, mesh)
-        if mesh is None and choice != "the only mesh":
+        if mesh is None and choice != ONLY_MESH:
             warnings.warn(f"body mesh: <{prim.GetPath()}>, {choice}")
         polygons, _ = read_mesh(prim)
         found = _markers(markers) if markers is not None else read_markers(stage)

@@ -55,6 +55,10 @@ def meshes(stage):
             if p.IsA(UsdGeom.Mesh)]
 
 
+#: The reason :func:`choose_mesh` gives when there was no choice to make.
+ONLY_MESH = "the only mesh"
+
+
 def choose_mesh(stage, mesh_path=None):
     """The body mesh: the prim at ``mesh_path``, else the stage's only mesh, else its
     largest closed mesh (by enclosed volume; by area when none is closed).
@@ -81,7 +85,7 @@ def choose_mesh(stage, mesh_path=None):
         if not found:
             raise BadInputError(f"{where}: the stage has no Mesh prim")
         if len(found) == 1:
-            prim, reason = found[0], "the only mesh"
+            prim, reason = found[0], ONLY_MESH
         else:
             sizes = [_body_size(p) for p in found]
             prim = found[int(np.argmax(sizes))]
