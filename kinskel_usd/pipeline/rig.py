@@ -3,7 +3,8 @@
     intake    mesh                                   -> Surface (triangles, welded, unit size)
     contract  surface                                -> Contraction (cached on disk)
     place     surface, contract, markers, roles, up  -> JointPlacement
-    tree      surface, contract, place, markers, roles -> JointTree (clusters, links, parents)
+    tree      mesh, surface, contract, place, markers, roles -> JointTree (clusters, links,
+                                                        parents), checked
     frames    place, tree                            -> (k, 4, 4) joint frames
     weights   surface, contract, tree, frames        -> SkinWeights per surface vertex
     skeleton  mesh, markers, surface, tree, frames, weights -> MeshRig (input units, joints
@@ -30,6 +31,8 @@ from ..geometry.bone_heat import bone_heat_weights, skeleton_bones
 from ..geometry.contraction import contract as contract_surface
 from ..geometry.correspondence import place_joints
 from ..geometry.frames import joint_frames
+from ..geometry.humanoid_tree import (attach_unplaced, named_link_gaps, named_parents,
+                                      tree_faults)
 from ..geometry.inside import InsideGrid
 from ..geometry.skeleton_graph import (cluster_links, connect_components, joint_clusters,
                                        joint_tree, root_joint)
@@ -132,14 +135,33 @@ def place(surface, contracted, markers, roles, up, *, options):
                         names=markers.names)
 
 
-def tree(surface, contracted, placement, markers, roles, *, options):
-    """Clusters of contracted vertices, their links, and the kinematic tree."""
+def tree(mesh, surface, contracted, placement, markers, roles, *, options):
+    """Clusters of contracted vertices, their links, and the kinematic tree: the humanoid
+    topology where roles are known, the cluster graph for the rest; checked before use."""
     labels = joint_clusters(surface.vertices, surface.triangles, contracted.vertices,
                             placement.seeds)
     links = cluster_links(surface.triangles, labels, len(roles))
-    links = connect_components(placement.positions, links, markers.names)
-    root = root_joint(roles, placement.positions, links)
-    parents = joint_tree(placement.positions, links, root, roles)
+    positions, names = placement.positions, markers.names
+    parents, root = named_parents(roles, positions, placement.axes.up)
+    if root is None:  # no trunk joint is named: the cluster graph alone
+        links = connect_components(positions, links, names)
+        root = root_joint(roles, positions, links)
+        parents = joint_tree(positions, links, root, roles)
+    else:
+        placed = parents >= 0
+        placed[root] = True
+        parents = attach_unplaced(parents, placed, positions, links, roles, names)
+        named = np.array([r is not None for r in roles.roles])
+        for child, parent, gap in named_link_gaps(surface.vertices, labels, links, positions,
+                                                  parents, named):
+            warnings.warn(f"joints {names[child]!r} and {names[parent]!r} are linked by their "
+                          f"names, but their clusters are {gap * surface.scale:.3g} units apart "
+                          "on the mesh: are the markers named right?")
+    faults = tree_faults(parents, roles)
+    if faults:
+        child, parent, what = faults[0]
+        raise BadInputError(f"{mesh.name}: the tree hangs joint {names[child]!r} from "
+                            f"{names[parent]!r}: {what}; nothing was written")
     return JointTree(labels, links, root, parents, topological_order(parents, root))
 
 
@@ -215,7 +237,7 @@ RIG_STAGES = (
           reports_progress=True),
     Stage("place", place, ("intake", "contract", "markers", "roles", "up"),
           option_fields=("neighbours",)),
-    Stage("tree", tree, ("intake", "contract", "place", "markers", "roles")),
+    Stage("tree", tree, ("mesh", "intake", "contract", "place", "markers", "roles")),
     Stage("frames", frames, ("place", "tree")),
     Stage("weights", weights, ("intake", "contract", "tree", "frames"),
           option_fields=("weights", "max_influences"), reports_progress=True),

@@ -1,0 +1,180 @@
+"""The kinematic tree of a humanoid: what the joints' roles say, checked by the geometry.
+
+Where joints have known roles the humanoid topology is the tree, whatever touches what on
+the mesh: pelvis → spine → … → neck → head up the middle, pelvis → thigh → shin → foot → toe
+down each leg, top of the spine → clavicle → upper arm → forearm → hand along each arm.
+Several joints with one role (``Spine``, ``Spine1``, ``Spine2``) are chained in order of
+distance from where their chain starts; a role nobody marked is skipped (a foot hangs from
+the thigh when no knee is marked). Joints without a role hang from the joint their cluster
+touches nearest, never from a joint of the other side.
+
+Only the geometry can tell whether the names were put on the right markers, so the named
+tree is checked against it (:func:`named_link_gaps`), and every tree, however it was made,
+is checked for what no rig does (:func:`tree_faults`): a left joint hanging from a right
+one, a leg from the trunk above the pelvis or from an arm, an arm from a leg.
+"""
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+from scipy.sparse.csgraph import connected_components
+import scipy.sparse as sp
+
+from ..roles import ARM, CENTRE, LEFT, LEG, RIGHT
+
+#: The trunk, bottom to top.
+TRUNK = ("pelvis", "spine", "neck", "head")
+#: A named link whose two clusters are farther apart on the mesh than this fraction of the
+#: bone's length disagrees with the geometry (parts meeting at a joint leave smaller gaps).
+GAP_OVER_BONE = 0.5
+
+
+def _chain(members, positions, anchor):
+    """``members`` ordered by distance from ``anchor`` (a position), nearest first."""
+    members = list(members)
+    if anchor is None:
+        return members
+    return sorted(members, key=lambda j: float(np.linalg.norm(positions[j] - anchor)))
+
+
+def named_parents(roles, positions, up):
+    """The parents the roles give.
+
+    Parameters
+    ----------
+    roles : JointRoles
+    positions : (k, 3) float64 ndarray
+    up : (3,) float64 ndarray
+
+    Returns
+    -------
+    parents : (k,) int64 ndarray
+        -1 for the root and for joints the roles do not place (unknown role, or a limb with
+        no trunk joint to hang from).
+    root : int or None
+        The lowest pelvis joint, else the lowest trunk joint; None without trunk joints.
+    """
+    k = len(roles)
+    parents = np.full(k, -1, dtype=np.int64)
+    height = positions @ (np.asarray(up, float) / np.linalg.norm(up))
+    trunk = []
+    for role in TRUNK:
+        members = [j for j in range(k) if roles.roles[j] == role and roles.sides[j] == CENTRE]
+        if role == "pelvis":
+            members.sort(key=lambda j: height[j])
+        else:
+            members = _chain(members, positions, positions[trunk[0]] if trunk else None)
+        trunk += members
+    for child, parent in zip(trunk[1:], trunk[:-1]):
+        parents[child] = parent
+    root = trunk[0] if trunk else None
+    pelvis = [j for j in trunk if roles.roles[j] == "pelvis"]
+    spine = [j for j in trunk if roles.roles[j] == "spine"]
+    leg_anchor = pelvis[-1] if pelvis else root
+    arm_anchor = spine[-1] if spine else leg_anchor
+    for side in (LEFT, RIGHT):
+        for chain_roles, anchor in ((LEG, leg_anchor), (ARM, arm_anchor)):
+            previous = anchor
+            for role in chain_roles:
+                members = [j for j in range(k) if roles.roles[j] == role and roles.sides[j] == side]
+                reference = positions[previous] if previous is not None else None
+                for j in _chain(members, positions, reference):
+                    if previous is not None:
+                        parents[j] = previous
+                    previous = j
+    return parents, root
+
+
+def attach_unplaced(parents, placed, positions, links, roles, names=None):
+    """Hang every joint not yet in the tree from the joint in it that its cluster touches
+    nearest (Prim's algorithm from the placed joints), never across sides.
+
+    Joints whose clusters touch nothing in the tree (separate parts) take the nearest joint
+    in it, with a warning naming both.
+
+    Parameters
+    ----------
+    parents : (k,) int64 ndarray
+    placed : (k,) bool ndarray
+        Joints already in the tree (the root among them).
+    positions : (k, 3) float64 ndarray
+    links : (k, k) bool ndarray
+        Joints whose clusters touch.
+    roles : JointRoles
+    names : sequence of str, optional
+        For warnings.
+    """
+    parents, placed = parents.copy(), placed.copy()
+    distance = np.linalg.norm(positions[:, None] - positions[None], axis=2)
+    crosses = (roles.sides[:, None] * roles.sides[None]) < 0
+    while not placed.all():
+        allowed = placed[None, :] & ~placed[:, None] & ~crosses
+        touching = np.where(allowed & links, distance, np.inf)
+        by_contact = np.isfinite(touching).any()
+        candidates = touching if by_contact else np.where(allowed, distance, np.inf)
+        if not np.isfinite(candidates).any():  # only the other side is placed
+            candidates = np.where(placed[None, :] & ~placed[:, None], distance, np.inf)
+        child, parent = np.unravel_index(np.argmin(candidates), candidates.shape)
+        parents[child], placed[child] = parent, True
+        if not by_contact and names is not None:
+            warnings.warn(f"joint {names[child]!r} hangs from {names[parent]!r}, the nearest joint: "
+                          "their clusters do not touch on the mesh (separate parts?)", stacklevel=2)
+    return parents
+
+
+def cluster_gap(vertices, labels, a, b):
+    """The shortest distance between the vertices of clusters ``a`` and ``b``."""
+    from scipy.spatial import cKDTree
+
+    va, vb = vertices[labels == a], vertices[labels == b]
+    if not len(va) or not len(vb):
+        return np.inf
+    return float(cKDTree(va).query(vb)[0].min())
+
+
+def named_link_gaps(vertices, labels, links, positions, parents, named):
+    """Named links the geometry disagrees with: ``(child, parent, gap)`` for each link
+    between two named joints whose clusters neither touch nor come within
+    ``GAP_OVER_BONE`` of the bone's length of each other."""
+    out = []
+    for child in np.flatnonzero(named & (parents >= 0)):
+        parent = parents[child]
+        if not named[parent] or links[child, parent]:
+            continue
+        bone = float(np.linalg.norm(positions[child] - positions[parent]))
+        gap = cluster_gap(vertices, labels, child, parent)
+        if gap > GAP_OVER_BONE * bone:
+            out.append((int(child), int(parent), gap))
+    return out
+
+
+def tree_faults(parents, roles):
+    """What no humanoid rig does, as ``(child, parent, what)`` triples.
+
+    A sided joint hanging from the other side; a leg joint hanging from the spine, neck or
+    head or from an arm; an arm joint hanging from a leg. A spine joint at the root stands
+    for the pelvis when none is marked.
+    """
+    faults = []
+    for child, parent in enumerate(parents):
+        if parent < 0:
+            continue
+        rc, rp = roles.roles[child], roles.roles[parent]
+        if rp == "spine" and parents[parent] < 0:
+            rp = "pelvis"
+        if roles.sides[child] * roles.sides[parent] < 0:
+            faults.append((child, int(parent), "a joint of one side hangs from the other side"))
+        elif rc in LEG and (rp in ("spine", "neck", "head") or rp in ARM):
+            faults.append((child, int(parent), f"a leg hangs from the {'arm' if rp in ARM else rp}"))
+        elif rc in ARM and rp in LEG:
+            faults.append((child, int(parent), "an arm hangs from a leg"))
+    return faults
+
+
+def is_connected(parents):
+    """Whether ``parents`` is one tree (a single root)."""
+    k = len(parents)
+    child = np.flatnonzero(parents >= 0)
+    graph = sp.coo_matrix((np.ones(len(child)), (child, parents[child])), shape=(k, k))
+    return connected_components(graph, directed=False)[0] == 1
