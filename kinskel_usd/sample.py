@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .geometry.correspondence import markers_seen_from
+from .geometry.clicking import markers_seen_from
 from .geometry.sample_body import make_humanoid
 from .geometry.surface import triangulate
 from .model import Markers, PolygonMesh

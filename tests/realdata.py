@@ -77,7 +77,7 @@ def body(name):
 def clicked_markers(points, triangles, truth, front, names=MARKED):
     """Markers as a user clicks them: each true joint seen from the front, on the first
     surface the viewing ray hits."""
-    from kinskel_usd.geometry.correspondence import markers_seen_from
+    from kinskel_usd.geometry.clicking import markers_seen_from
 
     return markers_seen_from(front, points, triangles, {n: truth[n] for n in names})
 

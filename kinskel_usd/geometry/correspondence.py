@@ -24,7 +24,7 @@ from scipy.spatial import cKDTree
 
 from ..roles import LEFT, RIGHT
 from .rays import RayCaster
-from .surface import enclosed_volume, vertex_normals
+from .surface import enclosed_volume, mesh_parts, vertex_normals
 
 #: The contracted curve counts as passing under a marker when it comes this close to the
 #: viewing line, as a fraction of the cross-section's length.
@@ -129,23 +129,26 @@ def body_axes(vertices, up, roles=None, positions=None):
 
 def _inside_spans(point, direction, rays, reach, outward):
     """The stretches of the line ``point + s * direction`` inside the surface, as
-    ``(start, end)`` pairs of ``s`` in ascending order."""
+    ``(start, end)`` pairs of ``s`` in ascending order.
+
+    Crossings are counted in and out, so that where separate parts interpenetrate (a hip
+    ball inside the thigh and the trunk) their overlap is one stretch; an exit with
+    nothing entered (an open part seen from inside) is ignored.
+    """
     hits, entering = rays.crossings(point - direction * reach, direction)
     if not outward:
         entering = ~entering
     hits = hits - reach
-    spans = []
-    k = 0
-    while k < len(hits):
-        if entering[k]:
-            exits = np.flatnonzero(~entering[k + 1:])
-            if len(exits) == 0:
-                break
-            end = k + 1 + exits[0]
-            spans.append((hits[k], hits[end]))
-            k = end + 1
-        else:
-            k += 1
+    spans, depth, start = [], 0, None
+    for at, enters in zip(hits, entering):
+        if enters:
+            if depth == 0:
+                start = at
+            depth += 1
+        elif depth > 0:
+            depth -= 1
+            if depth == 0:
+                spans.append((start, at))
     return spans
 
 
@@ -210,7 +213,7 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
     reach = 2.0 * size
     outward = enclosed_volume(vertices, triangles) >= 0
     rays = RayCaster(vertices, triangles)
-    positions, methods = [], []
+    positions, methods, lines = [], [], []
     thick_joints = roles.thick
     for j, (name, point) in enumerate(zip(names, markers)):
         role, thick = roles.roles[j], bool(thick_joints[j])
@@ -218,6 +221,7 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
         normal = normal / max(np.linalg.norm(normal), 1e-300)
         direction, entry, length = _viewing_line(point, normal, axes, rays, reach, outward,
                                                  widest=thick)
+        lines.append((entry, direction, length))
         knn_centre = contracted[seeds[j]].mean(axis=0)
         off_surface = _surface_gap(point, direction, rays, reach) if length > 0 else distances[j, 0]
         if off_surface > FAR_FROM_SURFACE * size:
@@ -240,11 +244,62 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
             fraction = 1.0 - fraction
         positions.append(entry + direction * (fraction * length))
         methods.append("cross-section")
+    positions = np.array(positions)
+    part = mesh_parts(vertices, triangles)
+    for foot, shin in _feet_and_knees(roles):
+        if methods[foot] != "contracted-tip" and part[seeds[foot][0]] == part[seeds[shin][0]]:
+            continue  # the foot's own curve crosses the viewing line under the shin
+        ankle = _under_the_shin(vertices, contracted, positions[shin], lines[foot], axes)
+        if ankle is not None:
+            positions[foot], methods[foot] = ankle, "under-shin"
     # a vertex seeds only the marker it is nearest to, so that seeds never overlap on
     # coarse meshes; each marker keeps at least its nearest vertex
     nearest_marker = cKDTree(markers).query(vertices[seeds.ravel()])[1].reshape(seeds.shape)
     own = [seeds[j][(nearest_marker[j] == j) | (np.arange(k) == 0)] for j in range(len(markers))]
-    return JointPlacement(np.array(positions), tuple(methods), own, axes)
+    return JointPlacement(positions, tuple(methods), own, axes)
+
+
+def _feet_and_knees(roles):
+    """``(foot, shin)`` joint pairs of one side, one pair per marked foot."""
+    for foot in np.flatnonzero(roles.having("foot") & roles.sided):
+        shins = np.flatnonzero(roles.having("shin") & (roles.sides == roles.sides[foot]))
+        if len(shins) == 1:
+            yield int(foot), int(shins[0])
+
+
+def _under_the_shin(vertices, contracted, knee, line, axes):
+    """The ankle where a foot's viewing line passes under the shin's axis.
+
+    A foot seen from the front is seen along its length, and on a foot of its own (a shoe,
+    a robot's foot part) or at the toes its contracted curve runs along the viewing line
+    too, so neither says how deep the ankle is; the shin above it does. The shin's axis runs from the knee
+    joint through the middle of the contracted shin halfway down to the marker. Returns
+    None when the line misses the body, or when it meets that axis outside the body or
+    along it rather than across.
+    """
+    entry, direction, length = line
+    if length <= 0:
+        return None
+    drop = (knee - entry) @ axes.up
+    if drop <= 0:
+        return None
+    middle = knee - 0.5 * drop * axes.up
+    height = (contracted - middle) @ axes.up
+    flat = contracted - middle - np.outer(height, axes.up)
+    near = (np.abs(height) < 0.15 * drop) & (np.linalg.norm(flat, axis=1) < 0.25 * drop)
+    if near.sum() < 3:
+        return None
+    axis = contracted[near].mean(axis=0) - knee
+    axis /= np.linalg.norm(axis)
+    if abs(axis @ direction) > ACROSS_CURVE:
+        return None
+    # the point of the viewing line nearest the axis line
+    w = entry - knee
+    b = direction @ axis
+    depth = (b * (w @ axis) - w @ direction) / (1.0 - b * b)
+    if not 0.0 < depth < length:
+        return None
+    return entry + direction * depth
 
 
 def _viewing_line(point, normal, axes, rays, reach, outward, *, widest):
@@ -258,7 +313,9 @@ def _viewing_line(point, normal, axes, rays, reach, outward, *, widest):
     entry, length = _cross_section(point, facing, rays, reach, outward, widest=widest)
     if abs(axes.left @ normal) < FACING_SIDE and length > 0:
         return facing, entry, length
-    side_entry, side_length = _cross_section(point, -normal, rays, reach, outward, widest=widest)
+    # along the normal only the stretch the marker is on: the widest one may be another
+    # part (the trunk beside a hip)
+    side_entry, side_length = _cross_section(point, -normal, rays, reach, outward)
     if length >= SIDE_CHORD * side_length and length > 0:
         return facing, entry, length
     return -normal, side_entry, side_length
@@ -291,41 +348,3 @@ def _curve_depth(entry, direction, length, contracted, knn_centre):
         if abs(curve_direction @ direction) < ACROSS_CURVE:
             return length / 2, "cross-section"
     return float(np.median(along[band])), "contracted"
-
-
-def markers_seen_from(front, vertices, triangles, joints):
-    """Where a person looking along ``-front`` would click to mark each joint.
-
-    The inverse of :func:`place_joints`, for making markers from known joints (the sample
-    humanoid, tests on bodies with ground-truth joints): each joint is seen from in front
-    of the body and marked on the first surface the viewing ray meets.
-
-    Parameters
-    ----------
-    front : (3,) float64 ndarray
-        The direction the body faces.
-    vertices : (v, 3) float64 ndarray
-    triangles : (t, 3) int64 ndarray
-    joints : dict of str to (3,) ndarray
-
-    Returns
-    -------
-    dict of str to (3,) ndarray
-
-    Raises
-    ------
-    ValueError
-        If a joint has no surface in front of it.
-    """
-    front = np.asarray(front, dtype=np.float64)
-    front = front / np.linalg.norm(front)
-    reach = 2.0 * float(np.linalg.norm(np.ptp(vertices, axis=0)))
-    rays = RayCaster(vertices, triangles)
-    markers = {}
-    for name, joint in joints.items():
-        origin = np.asarray(joint, dtype=np.float64) + front * reach
-        hits = rays.crossings(origin, -front)[0]
-        if len(hits) == 0:
-            raise ValueError(f"no surface in front of joint {name!r}")
-        markers[name] = origin - front * hits[0]
-    return markers

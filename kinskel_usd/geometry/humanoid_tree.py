@@ -123,29 +123,41 @@ def attach_unplaced(parents, placed, positions, links, roles, names=None):
     return parents
 
 
-def cluster_gap(vertices, labels, a, b):
-    """The shortest distance between the vertices of clusters ``a`` and ``b``."""
+def cluster_gaps(vertices, labels, joint, count):
+    """``(count,)``: the shortest distance from the vertices of ``joint``'s cluster to
+    those of every cluster (inf for empty ones, 0 for its own)."""
     from scipy.spatial import cKDTree
 
-    va, vb = vertices[labels == a], vertices[labels == b]
-    if not len(va) or not len(vb):
-        return np.inf
-    return float(cKDTree(va).query(vb)[0].min())
+    own = vertices[labels == joint]
+    gaps = np.full(count, np.inf)
+    if not len(own):
+        return gaps
+    distance, nearest = cKDTree(own).query(vertices)
+    np.minimum.at(gaps, labels, distance)
+    return gaps
 
 
 def named_link_gaps(vertices, labels, links, positions, parents, named):
-    """Named links the geometry disagrees with: ``(child, parent, gap)`` for each link
-    between two named joints whose clusters neither touch nor come within
-    ``GAP_OVER_BONE`` of the bone's length of each other."""
+    """Named links the geometry disagrees with, as ``(child, parent, gap)``.
+
+    A link between two named joints disagrees when their clusters do not touch, are
+    farther apart than ``GAP_OVER_BONE`` of the bone's length, and the child's cluster
+    lies nearer another joint's cluster than to its parent's by more than that much again
+    (left and right names swapped: the named parent is across the body, the real one
+    touches). Separate parts far apart (a robot's floating head) do not disagree when
+    nothing else is nearer.
+    """
     out = []
     for child in np.flatnonzero(named & (parents >= 0)):
         parent = parents[child]
         if not named[parent] or links[child, parent]:
             continue
         bone = float(np.linalg.norm(positions[child] - positions[parent]))
-        gap = cluster_gap(vertices, labels, child, parent)
-        if gap > GAP_OVER_BONE * bone:
-            out.append((int(child), int(parent), gap))
+        gaps = cluster_gaps(vertices, labels, child, len(parents))
+        gaps[child] = np.inf
+        gap = gaps[parent]
+        if gap > GAP_OVER_BONE * bone and gaps.min() + GAP_OVER_BONE * bone < gap:
+            out.append((int(child), int(parent), float(gap)))
     return out
 
 

@@ -42,8 +42,8 @@ def joint_clusters(vertices, triangles, contracted, seeds):
     Returns
     -------
     (v,) int64 ndarray
-        Joint index per vertex. Vertices on mesh parts no seed reaches take the joint
-        nearest on the contracted mesh.
+        Joint index per vertex. Vertices on mesh parts no seed reaches take the joint of
+        the nearest vertex that one reaches (the part an ear piece or a button sits on).
     """
     n = len(vertices)
     edges = unique_edges(triangles)
@@ -61,8 +61,8 @@ def joint_clusters(vertices, triangles, contracted, seeds):
     labels = np.full(n, -1, dtype=np.int64)
     reached = np.isfinite(distance)
     labels[reached] = owner[source[reached]]
-    if (~reached).any():
-        _, nearest = cKDTree(contracted[reached]).query(contracted[~reached])
+    if (~reached).any():  # a part of its own: it goes with the part it sits on or nearest
+        _, nearest = cKDTree(vertices[reached]).query(vertices[~reached])
         labels[~reached] = labels[reached][nearest]
     return labels
 

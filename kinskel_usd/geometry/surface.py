@@ -183,3 +183,14 @@ def enclosed_volume(vertices, triangles):
     """Signed volume enclosed by a closed, consistently oriented surface."""
     v = vertices[triangles]
     return float(np.einsum("ij,ij->i", v[:, 0], np.cross(v[:, 1], v[:, 2])).sum() / 6.0)
+
+
+def mesh_parts(vertices, triangles):
+    """``(v,)`` int64: the connected part of the mesh each vertex belongs to."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    edges = unique_edges(triangles)
+    n = len(vertices)
+    graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    return connected_components(graph, directed=False)[1].astype(np.int64)

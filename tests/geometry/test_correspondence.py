@@ -3,7 +3,8 @@ import pytest
 
 from kinskel_usd.geometry.contraction import contract
 from kinskel_usd.naming import joint_roles
-from kinskel_usd.geometry.correspondence import body_axes, markers_seen_from, place_joints
+from kinskel_usd.geometry.clicking import markers_seen_from
+from kinskel_usd.geometry.correspondence import body_axes, place_joints
 from kinskel_usd.geometry.surface import triangulate
 from kinskel_usd.sample import sample_humanoid
 from shapes import bent_tube, capped_cylinder
