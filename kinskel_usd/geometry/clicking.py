@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .rays import RayCaster
+from .surface import vertex_normals
 
 
 def markers_seen_from(front, vertices, triangles, joints):
@@ -14,7 +15,8 @@ def markers_seen_from(front, vertices, triangles, joints):
     humanoid, tests on bodies with ground-truth joints): each joint is seen from in front
     of the body and marked on the first surface the viewing ray meets. A joint in a gap
     between separate parts (nothing in front of it) is marked next to the gap: on the
-    first surface in front of the vertex whose viewing line passes nearest the joint's.
+    first surface in front of the front-facing vertex whose viewing line passes nearest
+    the joint's.
 
     Parameters
     ----------
@@ -37,7 +39,9 @@ def markers_seen_from(front, vertices, triangles, joints):
     front = front / np.linalg.norm(front)
     reach = 2.0 * float(np.linalg.norm(np.ptp(vertices, axis=0)))
     rays = RayCaster(vertices, triangles)
+    facing = vertex_normals(vertices, triangles) @ front > 0.5
     flat_vertices = vertices - np.outer(vertices @ front, front)
+    candidates = np.flatnonzero(facing)
     markers = {}
     for name, joint in joints.items():
         joint = np.asarray(joint, dtype=np.float64)
@@ -45,7 +49,8 @@ def markers_seen_from(front, vertices, triangles, joints):
         hits = rays.crossings(origin, -front)[0]
         if len(hits) == 0:
             flat_joint = joint - (joint @ front) * front
-            for nearest in np.argsort(np.linalg.norm(flat_vertices - flat_joint, axis=1))[:64]:
+            planar = np.linalg.norm(flat_vertices[candidates] - flat_joint, axis=1)
+            for nearest in candidates[np.argsort(planar)[:64]]:
                 origin = flat_vertices[nearest] + (joint @ front + reach) * front
                 hits = rays.crossings(origin, -front)[0]
                 if len(hits):

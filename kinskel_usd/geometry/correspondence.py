@@ -274,8 +274,9 @@ def _under_the_shin(vertices, contracted, knee, line, axes):
     a robot's foot part) or at the toes its contracted curve runs along the viewing line
     too, so neither says how deep the ankle is; the shin above it does. The shin's axis runs from the knee
     joint through the middle of the contracted shin halfway down to the marker. Returns
-    None when the line misses the body, or when it meets that axis outside the body or
-    along it rather than across.
+    None when the line misses the body, or when it meets that axis along it rather than
+    across, or not within twice the foot's depth (beyond the foot's back a little is the
+    gap between a shin and a foot made as separate parts).
     """
     entry, direction, length = line
     if length <= 0:
@@ -297,7 +298,7 @@ def _under_the_shin(vertices, contracted, knee, line, axes):
     w = entry - knee
     b = direction @ axis
     depth = (b * (w @ axis) - w @ direction) / (1.0 - b * b)
-    if not 0.0 < depth < length:
+    if not 0.0 < depth < 2.0 * length:  # a little past the foot: the ankle in a gap
         return None
     return entry + direction * depth
 

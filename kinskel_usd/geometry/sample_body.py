@@ -132,11 +132,15 @@ def body_distance(axes, joints, scale=1.0, smoothness=0.02):
     (nx, ny, nz) float64 ndarray
         Exact near the surface; points far from every capsule keep a positive stand-in.
     """
-    k = smoothness * scale
+    return capsule_union(axes, _bones(joints, scale), smoothness * scale, far=10.0 * scale)
+
+
+def capsule_union(axes, capsules, k, *, far=10.0, start=None):
+    """Smooth union (blend width ``k``) of tapered capsules ``(a, b, ra, rb)`` on a grid,
+    over ``start`` (a grid of values to blend into) if given."""
     spacing = axes[0][1] - axes[0][0]
-    far = 10.0 * scale
-    result = np.full([len(a) for a in axes], far)
-    for a, b, ra, rb in _bones(joints, scale):
+    result = np.full([len(a) for a in axes], far) if start is None else start.copy()
+    for a, b, ra, rb in capsules:
         margin = max(ra, rb) + k + 2 * spacing
         box = [np.flatnonzero((axis >= min(a[i], b[i]) - margin) & (axis <= max(a[i], b[i]) + margin))
                for i, axis in enumerate(axes)]
@@ -145,10 +149,14 @@ def body_distance(axes, joints, scale=1.0, smoothness=0.02):
         window = tuple(slice(x[0], x[-1] + 1) for x in box)
         points = np.stack(np.meshgrid(*[axes[i][box[i]] for i in range(3)], indexing="ij"), axis=-1)
         d = round_cone_distance(points, a, b, ra, rb)
-        current = result[window]
-        blend = np.clip(0.5 + 0.5 * (d - current) / k, 0.0, 1.0)
-        result[window] = d * (1 - blend) + current * blend - k * blend * (1 - blend)
+        result[window] = smooth_union(result[window], d, k)
     return result
+
+
+def smooth_union(a, b, k):
+    """Polynomial smooth minimum of two distance fields, blending over ``k``."""
+    blend = np.clip(0.5 + 0.5 * (b - a) / k, 0.0, 1.0)
+    return b * (1 - blend) + a * blend - k * blend * (1 - blend)
 
 
 def _without_checkerboards(values, rounds=8):
@@ -275,18 +283,29 @@ def make_humanoid(*, height=1.75, arm_angle=45.0, cell=0.0125):
     """
     scale = height / 1.75
     joints = joint_layout(height, arm_angle)
-    spacing = cell * scale
+    axes, lo = body_grid(joints, cell * scale, 0.16 * scale)
+    points, quads = surface_nets(body_distance(axes, joints, scale), lo, cell * scale)
+    return standing_on_floor(points, quads, joints)
+
+
+def body_grid(joints, spacing, margin, *, symmetric=True):
+    """Grid axes around the joints (``margin`` beyond them), symmetric left/right about
+    x = 0 unless told otherwise, and the grid's origin."""
     everything = np.array(list(joints.values()))
-    lo = everything.min(axis=0) - 0.16 * scale
-    hi = everything.max(axis=0) + 0.16 * scale
+    lo = everything.min(axis=0) - margin
+    hi = everything.max(axis=0) + margin
     counts = np.ceil((hi - lo) / spacing).astype(int) + 1
     axes = [lo[i] + spacing * np.arange(counts[i]) for i in range(3)]
-    axes[0] = spacing * (np.arange(counts[0]) - (counts[0] - 1) / 2)  # symmetric left/right
-    lo[0] = axes[0][0]
-    values = body_distance(axes, joints, scale)
-    points, quads = surface_nets(values, lo, spacing)
+    if symmetric:
+        axes[0] = spacing * (np.arange(counts[0]) - (counts[0] - 1) / 2)
+        lo[0] = axes[0][0]
+    return axes, lo
+
+
+def standing_on_floor(points, quads, joints):
+    """The :class:`Humanoid` of a meshed body, moved so that its soles are on y = 0."""
     floor = points[:, 1].min()
-    points[:, 1] -= floor
+    points = points - np.array([0, floor, 0])
     truth = {k: v - np.array([0, floor, 0]) for k, v in joints.items() if k not in TIPS}
     parents = {name: parent for name, parent in JOINTS if name not in TIPS}
     return Humanoid(points, np.full(len(quads), 4, dtype=np.int64), quads.ravel(), truth, parents)
