@@ -1,8 +1,8 @@
 """The exceptions kinskel_usd raises.
 
 Every error the library raises on purpose is a :class:`KinskelError`. The CLI turns
-:class:`BadInputError` into exit code 2 and any other :class:`KinskelError` into exit
-code 1, printing the message as one line.
+:class:`BadInputError` into exit code 2 and any other :class:`KinskelError` (such as
+:class:`ImplausibleRigError`) into exit code 1, printing the message as one line.
 """
 
 
@@ -19,3 +19,8 @@ class BadInputError(KinskelError, ValueError):
 
 class ContractionError(KinskelError):
     """Mesh contraction produced a result that cannot be used (e.g. non-finite points)."""
+
+
+class ImplausibleRigError(KinskelError):
+    """The rig came out in a way no rig is made (a leg hanging from an arm, a left joint from
+    a right one), so it is not written: exit code 1. The message names the joints."""

@@ -97,3 +97,34 @@ def import_makehuman_asset(folder, name="mh_base_neutral"):
     kinskel_usd.import_mesh(MESHES / f"makehuman/{name}.obj", asset, markers=markers_file,
                             up_axis="Y", meters_per_unit=0.1)
     return asset, markers
+
+
+#: Characters from other sources: (mesh file, joints file, their joint for each marked
+#: MakeHuman name). RobotExpressive has no toe joint; its feet are the rig's foot pivots.
+_UNREAL = {"Hips": "pelvis", "Spine": "spine_02", "Spine1": "spine_03", "Neck": "neck_01",
+           "Head": "Head"}
+_ROBOT = {"Hips": "Hips", "Spine": "Abdomen", "Spine1": "Torso", "Neck": "Neck", "Head": "Head"}
+for _side, _u, _r in (("Left", "l", "L"), ("Right", "r", "R")):
+    _UNREAL.update({f"{_side}Arm": f"upperarm_{_u}", f"{_side}ForeArm": f"lowerarm_{_u}",
+                    f"{_side}Hand": f"hand_{_u}", f"{_side}UpLeg": f"thigh_{_u}",
+                    f"{_side}Leg": f"calf_{_u}", f"{_side}Foot": f"foot_{_u}",
+                    f"{_side}ToeBase": f"ball_{_u}"})
+    _ROBOT.update({f"{_side}Arm": f"UpperArm.{_r}", f"{_side}ForeArm": f"LowerArm.{_r}",
+                   f"{_side}Hand": f"Palm2.{_r}", f"{_side}UpLeg": f"UpperLeg.{_r}",
+                   f"{_side}Leg": f"LowerLeg.{_r}", f"{_side}Foot": f"Foot.{_r}"})
+CHARACTERS = {
+    "quaternius_male": ("quaternius/Superhero_Male_FullBody.rest_mesh.ply",
+                        "quaternius/Superhero_Male_FullBody.joints.json", _UNREAL),
+    "robot_expressive": ("robotexpressive/RobotExpressive.rest_mesh.ply",
+                         "robotexpressive/RobotExpressive.joints.json", _ROBOT),
+}
+
+
+def character(name):
+    """``(points, triangles, truth)`` of a character from another source, its true joints
+    under the MakeHuman names it has (both face +Z)."""
+    need_data()
+    mesh_file, joints_file, names = CHARACTERS[name]
+    points, triangles = _load_obj_or_ply(MESHES / mesh_file)
+    joints = json.loads((MESHES / joints_file).read_text())
+    return points, triangles, {ours: np.array(joints[theirs], float) for ours, theirs in names.items()}

@@ -26,13 +26,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import naming
-from ..errors import BadInputError
+from ..errors import BadInputError, ImplausibleRigError
 from ..geometry.bone_heat import bone_heat_weights, skeleton_bones
 from ..geometry.contraction import contract as contract_surface
 from ..geometry.correspondence import place_joints
 from ..geometry.frames import joint_frames
 from ..geometry.humanoid_tree import (attach_unplaced, named_link_gaps, named_parents,
                                       tree_faults)
+from ..geometry.humanoid_roles import humanoid_roles
 from ..geometry.inside import InsideGrid
 from ..geometry.skeleton_graph import (cluster_links, connect_components, joint_clusters,
                                        joint_tree, root_joint)
@@ -46,6 +47,8 @@ from .stage_cache import StageCache
 
 #: Fewest markers that make a skeleton (one bone).
 MIN_MARKERS = 2
+#: Unnamed markers from this many on are taken for a humanoid's (trunk and four limbs).
+MIN_INFERRED = 9
 
 
 @dataclass(frozen=True)
@@ -142,6 +145,13 @@ def tree(mesh, surface, contracted, placement, markers, roles, *, options):
                             placement.seeds)
     links = cluster_links(surface.triangles, labels, len(roles))
     positions, names = placement.positions, markers.names
+    if len(roles) >= MIN_INFERRED and all(r is None for r in roles.roles):
+        roles, unplaced = humanoid_roles(positions, links, surface.vertices, placement.axes)
+        if roles is None:
+            raise ImplausibleRigError(
+                f"{mesh.name}: the marker names say nothing kinskel knows, and joints "
+                f"{', '.join(repr(names[j]) for j in unplaced)} could not be placed in a "
+                "humanoid tree from the mesh; name the markers (Hips, LeftUpLeg, LeftLeg …)")
     parents, root = named_parents(roles, positions, placement.axes.up)
     if root is None:  # no trunk joint is named: the cluster graph alone
         links = connect_components(positions, links, names)
@@ -160,7 +170,7 @@ def tree(mesh, surface, contracted, placement, markers, roles, *, options):
     faults = tree_faults(parents, roles)
     if faults:
         child, parent, what = faults[0]
-        raise BadInputError(f"{mesh.name}: the tree hangs joint {names[child]!r} from "
+        raise ImplausibleRigError(f"{mesh.name}: the tree hangs joint {names[child]!r} from "
                             f"{names[parent]!r}: {what}; nothing was written")
     return JointTree(labels, links, root, parents, topological_order(parents, root))
 

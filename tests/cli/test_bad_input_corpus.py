@@ -216,6 +216,15 @@ def _(path):
     return _write(path, points, counts, indices, Markers(names, markers.positions))
 
 
+@case("legs marked without a trunk: one leg would hang from the other", 1,
+      "hangs from the other side")
+def _(path):
+    points, counts, indices, markers = _humanoid()
+    keep = [i for i, n in enumerate(markers.names) if n[-5:] in ("UpLeg", "ftLeg", "htLeg")]
+    return _write(path, points, counts, indices,
+                  Markers(tuple(markers.names[i] for i in keep), markers.positions[keep]))
+
+
 @case("a marker far from the surface", 0, "away from the surface")
 def _(path):
     points, counts, indices, markers = _humanoid()
@@ -243,7 +252,7 @@ def test_rig_corpus(name, tmp_path):
     assert done.returncode == outcome, done.stderr
     assert path.read_bytes() == before
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
-    if outcome == 2:
+    if outcome:
         lines = done.stderr.strip().splitlines()
         assert len(lines) == 1 and message in lines[0], lines
         assert not (tmp_path / "out.usda").exists()

@@ -72,3 +72,27 @@ def test_faults_name_what_no_rig_does():
     # a spine joint at the root stands for a pelvis nobody marked
     assert tree_faults(np.array([-1, 0, 0]), joint_roles(["Spine", "LeftUpLeg", "RightUpLeg"])) == []
 
+
+
+def test_unnamed_joints_get_roles_from_the_midline_and_touching_clusters():
+    from types import SimpleNamespace
+
+    from kinskel_usd.geometry.humanoid_roles import humanoid_roles
+
+    # a trunk of four, one leg of two and one arm of three on the left; the hand hangs
+    # beside the knee, nearer it than to the elbow: only contact tells them apart
+    positions = np.array([[0, 1.0, 0], [0, 1.3, 0], [0, 1.5, 0], [0, 1.65, 0], [0.1, 0.95, 0],
+                          [0.1, 0.5, 0], [0.2, 1.4, 0], [0.25, 0.9, 0], [0.15, 0.55, 0.1]], float)
+    links = np.zeros((9, 9), bool)
+    for a, b in ((0, 1), (1, 2), (2, 3), (0, 4), (4, 5), (1, 6), (6, 7), (7, 8)):
+        links[a, b] = links[b, a] = True
+    vertices = np.array([[-0.4, 0, 0], [0.4, 1.8, 0]], float)
+    axes = SimpleNamespace(up=np.array([0, 1.0, 0]), left=np.array([1.0, 0, 0]))
+    roles, unplaced = humanoid_roles(positions, links, vertices, axes)
+    assert unplaced == []
+    assert roles.roles == ("pelvis", "spine", "neck", "head", "thigh", "shin", "upper_arm",
+                           "forearm", "hand")
+    assert roles.sides.tolist() == [0, 0, 0, 0, 1, 1, 1, 1, 1]
+    links[7, 8] = links[8, 7] = False  # the hand on a part of its own
+    roles, unplaced = humanoid_roles(positions, links, vertices, axes)
+    assert roles is None and unplaced == [8]

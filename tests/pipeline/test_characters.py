@@ -1,0 +1,121 @@
+"""The right tree and joints on characters unlike the MakeHuman bodies: a T-posed body with
+eyes and brows as separate parts, a robot of 65 parts, a mannequin of separate segments,
+a T-posed body in a skirt. Markers are clicked from the front on the true joints."""
+import warnings
+
+import numpy as np
+import pytest
+
+from kinskel_usd.errors import BadInputError
+from kinskel_usd.geometry.clicking import markers_seen_from
+from kinskel_usd.geometry.sample_characters import make_segmented_mannequin, make_skirted_humanoid
+from kinskel_usd.geometry.surface import triangulate
+from kinskel_usd.model import Markers, PolygonMesh
+from kinskel_usd.pipeline.rig import rig_mesh
+from kinskel_usd.sample import SAMPLE_MARKERS
+from realdata import CMU_PARENTS, LIMBS, character
+
+FRONT = np.array([0.0, 0.0, 1.0])
+
+
+def _rig(points, counts, indices, truth, names=None):
+    triangles, _ = triangulate(counts, indices)
+    clicked = markers_seen_from(FRONT, points, triangles, truth)
+    given = list(names or clicked)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = rig_mesh(PolygonMesh(points, counts, indices, name="character"),
+                          Markers(tuple(given), np.array(list(clicked.values()))),
+                          options=None)
+    back = dict(zip(given, clicked))
+    height = np.ptp(points[:, 1])
+    placed = {back[n]: p for n, p in zip(result.marker_names, result.skeleton.positions)}
+    error = {n: 100 * np.linalg.norm(placed[n] - truth[n]) / height for n in truth}
+    parents = {back[result.marker_names[j]]: (back[result.marker_names[p]] if p >= 0 else None)
+               for j, p in enumerate(result.skeleton.parents)}
+    return parents, error, [str(w.message) for w in caught]
+
+
+def _triangle_mesh(points, triangles):
+    return points, np.full(len(triangles), 3), triangles.ravel()
+
+
+@pytest.mark.parametrize("name", ["quaternius_male", "robot_expressive"])
+def test_characters_from_other_sources_get_the_cmu_tree_and_their_limb_joints(name):
+    points, triangles, truth = character(name)
+    parents, error, caught = _rig(*_triangle_mesh(points, triangles), truth)
+    assert parents == {n: CMU_PARENTS[n] for n in truth}
+    limbs = [error[n] for n in truth if n in LIMBS]
+    assert np.mean(limbs) <= 1.5 and max(limbs) <= 4.0, error
+    assert not [w for w in caught if "linked" in w or "hangs from" in w], caught
+
+
+@pytest.mark.parametrize("make", [make_segmented_mannequin, make_skirted_humanoid])
+def test_generated_mannequin_and_skirt_get_the_cmu_tree(make):
+    body = make()
+    truth = {n: body.joints[n] for n in SAMPLE_MARKERS}
+    parents, error, caught = _rig(body.points, body.face_counts, body.face_indices, truth)
+    assert parents == CMU_PARENTS
+    limbs = [error[n] for n in LIMBS]
+    # measured 2026-12-16: mannequin 0.97 % mean, 2.45 % worst (toes); skirt 0.47 %, 1.56 %
+    assert np.mean(limbs) <= 1.0 and max(limbs) <= 2.5, error
+
+
+def test_segmented_mannequin_parts_are_closed_and_apart():
+    from kinskel_usd.geometry.surface import is_closed, mesh_parts
+
+    body = make_segmented_mannequin()
+    triangles, _ = triangulate(body.face_counts, body.face_indices)
+    parts = mesh_parts(body.points, triangles)
+    assert parts.max() + 1 == 16 and is_closed(triangles)
+    # the knee lies in the gap: no part contains it within a centimetre
+    knee = body.joints["LeftLeg"]
+    assert np.linalg.norm(body.points - knee, axis=1).min() > 0.005
+
+
+def test_markers_named_the_wrong_way_round_are_warned_about():
+    points, triangles, truth = character("quaternius_male")
+    names = [("RightHand" if n == "LeftHand" else "LeftHand" if n == "RightHand" else n)
+             for n in truth]
+    # the hands swapped: the names give a tree, and the geometry says where it is wrong
+    parents, error, caught = _rig(*_triangle_mesh(points, triangles), truth, names)
+    said = [w for w in caught if "linked by their names" in w]
+    assert len(said) == 2 and all("Hand" in w and "ForeArm" in w for w in said), caught
+
+
+def _renamed(truth):
+    return [f"j{k + 1:02d}" for k in range(len(truth))]
+
+
+@pytest.mark.parametrize("which", ["quaternius_male", "skirt", "mh_base_neutral"])
+def test_markers_with_unknown_names_still_get_the_humanoid_tree(which):
+    from realdata import body
+
+    if which == "skirt":
+        made = make_skirted_humanoid()
+        mesh = (made.points, made.face_counts, made.face_indices)
+        truth = {n: made.joints[n] for n in SAMPLE_MARKERS}
+    elif which == "mh_base_neutral":
+        points, triangles, joints, _ = body(which)
+        mesh, truth = _triangle_mesh(points, triangles), {n: joints[n] for n in SAMPLE_MARKERS}
+    else:
+        points, triangles, truth = character(which)
+        mesh = _triangle_mesh(points, triangles)
+    parents, error, caught = _rig(*mesh, truth, _renamed(truth))
+    assert parents == CMU_PARENTS
+
+
+@pytest.mark.parametrize("which", ["robot_expressive", "mannequin"])
+def test_unknown_names_on_separate_parts_are_an_error_naming_the_joints(which):
+    from kinskel_usd.errors import ImplausibleRigError
+
+    if which == "mannequin":
+        made = make_segmented_mannequin()
+        mesh = (made.points, made.face_counts, made.face_indices)
+        truth = {n: made.joints[n] for n in SAMPLE_MARKERS}
+    else:
+        points, triangles, truth = character(which)
+        mesh = _triangle_mesh(points, triangles)
+    with pytest.raises(ImplausibleRigError, match=r"could not be placed in a humanoid tree") as caught:
+        _rig(*mesh, truth, _renamed(truth))
+    assert "'j" in str(caught.value)
