@@ -114,3 +114,63 @@ def carried_weights(vertices, triangles, indices, weights, points, joint_count, 
         np.add.at(dense, (rows, indices[corners[:, corner]]),
                   barycentric[:, corner:corner + 1] * weights[corners[:, corner]])
     return top_influences(dense, max_influences)
+
+
+#: A part spans a joint inside it when at least this fraction of it lies on either side of
+#: the joint along the bone (a joint placed just inside a segment's end does not count).
+SPAN_SHARE = 0.1
+
+
+def _spans(points, frame, rays):
+    """Whether a part (``points``, its ``rays``) holds the joint of ``frame`` well inside:
+    odd crossings on two of three rays from it, and ``SPAN_SHARE`` of the part each side."""
+    joint = frame[:3, 3]
+    if sum(len(rays.crossings(joint, axis)[0]) % 2 for axis in np.eye(3)) < 2:
+        return False
+    below = float(np.mean((points - joint) @ frame[:3, 1] < 0))
+    return min(below, 1.0 - below) >= SPAN_SHARE
+
+
+def parts_follow_one_bone(vertices, triangles, indices, weights, frames):
+    """Rigid parts move whole: every separate part of the mesh that holds no joint (a
+    mannequin's forearm, a robot's shin plate, an eye) takes the one joint that weighs most
+    over it; a part that spans a joint (a torso holding the spine, a sleeve over the elbow:
+    see :func:`_spans`) keeps its smooth weights.
+
+    Parameters
+    ----------
+    vertices : (v, 3) float64 ndarray
+    triangles : (t, 3) int64 ndarray
+    indices, weights : (v, m) ndarrays
+        Skin weights per vertex.
+    frames : (k, 4, 4) float64 ndarray
+        Joint-to-world matrices, +Y along the bone.
+
+    Returns
+    -------
+    indices, weights : (v, m) ndarrays
+        Copies; one part's rows are ``[j, j, …]`` and ``[1, 0, …]``.
+    """
+    from .rays import RayCaster
+    from .surface import mesh_parts
+
+    joints = frames[:, :3, 3]
+    parts = mesh_parts(vertices, triangles)
+    if parts.max() == 0:
+        return indices, weights
+    indices, weights = indices.copy(), weights.copy()
+    triangle_part = parts[triangles[:, 0]]
+    for part in range(int(parts.max()) + 1):
+        members = np.flatnonzero(parts == part)
+        lo, hi = vertices[members].min(axis=0), vertices[members].max(axis=0)
+        candidates = np.flatnonzero(((joints >= lo) & (joints <= hi)).all(axis=1))
+        if len(candidates):
+            rays = RayCaster(vertices, triangles[triangle_part == part])
+            if any(_spans(vertices[members], frames[j], rays) for j in candidates):
+                continue
+        totals = np.bincount(indices[members].ravel(), weights[members].ravel(),
+                             minlength=len(joints))
+        indices[members] = int(np.argmax(totals))
+        weights[members] = 0.0
+        weights[members, 0] = 1.0
+    return indices, weights

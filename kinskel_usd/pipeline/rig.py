@@ -37,7 +37,7 @@ from ..geometry.humanoid_roles import humanoid_roles
 from ..geometry.inside import InsideGrid
 from ..geometry.skeleton_graph import (cluster_links, connect_components, joint_clusters,
                                        joint_tree, root_joint)
-from ..geometry.skinning import carried_weights, rigid_weights
+from ..geometry.skinning import carried_weights, parts_follow_one_bone, rigid_weights
 from ..geometry.surface import is_closed, prepare_surface
 from ..model import Markers, PolygonMesh, RigReport, Skeleton, SkinWeights
 from ..options import RigOptions
@@ -199,6 +199,8 @@ def weights(surface, contracted, joints, joint_frames_, *, options, progress=Non
         warnings.warn("the mesh is not closed: bone heat treats every bone as visible")
     elif unseen > 0.25 * len(surface.vertices):
         warnings.warn(f"{unseen} vertices see no bone through the body; they follow the nearest")
+    indices, values = parts_follow_one_bone(surface.vertices, surface.triangles, indices, values,
+                                            joint_frames_)
     if progress:
         progress(1, 1, f"{options.weights} skin weights")
     return SkinWeights(indices, values)

@@ -119,3 +119,26 @@ def test_unknown_names_on_separate_parts_are_an_error_naming_the_joints(which):
     with pytest.raises(ImplausibleRigError, match=r"could not be placed in a humanoid tree") as caught:
         _rig(*mesh, truth, _renamed(truth))
     assert "'j" in str(caught.value)
+
+
+def test_each_rigid_segment_follows_one_bone_and_the_torso_bends():
+    from kinskel_usd.geometry.surface import mesh_parts
+
+    body = make_segmented_mannequin()
+    triangles, _ = triangulate(body.face_counts, body.face_indices)
+    clicked = markers_seen_from(FRONT, body.points, triangles,
+                                {n: body.joints[n] for n in SAMPLE_MARKERS})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = rig_mesh(PolygonMesh(body.points, body.face_counts, body.face_indices, name="m"),
+                          Markers(tuple(clicked), np.array(list(clicked.values()))))
+    parts = mesh_parts(body.points, triangles)
+    drivers = []
+    for part in range(parts.max() + 1):
+        w, i = result.weights.weights[parts == part], result.weights.indices[parts == part]
+        drivers.append({result.skeleton.names[j] for j in np.unique(i[w > 0.01])})
+    torso = int(np.argmax(np.bincount(parts)))
+    assert len(drivers[torso]) >= 3  # it holds the hips and the spine: smooth
+    single = [d for k, d in enumerate(drivers) if k != torso and len(d) == 1]
+    # upper arms, forearms, hands, thighs, shins, feet: one bone each (toes may span theirs)
+    assert len(single) >= 12, drivers
