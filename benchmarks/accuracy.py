@@ -21,10 +21,9 @@ from kinskel_usd.errors import KinskelError  # noqa: E402
 from kinskel_usd.geometry.clicking import markers_seen_from  # noqa: E402
 from kinskel_usd.geometry.sample_characters import (make_segmented_mannequin,  # noqa: E402
                                                     make_skirted_humanoid)
-from kinskel_usd.geometry.surface import triangulate  # noqa: E402
 from kinskel_usd.model import Markers, PolygonMesh  # noqa: E402
 from kinskel_usd.pipeline.rig import rig_mesh  # noqa: E402
-from kinskel_usd.sample import SAMPLE_MARKERS, sample_humanoid  # noqa: E402
+from kinskel_usd.sample import marked_body, sample_humanoid  # noqa: E402
 from realdata import (BODIES, CHARACTERS, CMU_PARENTS, LIMBS, TRUNK, body,  # noqa: E402
                       character, clicked_markers)
 
@@ -36,11 +35,8 @@ def bodies():
             markers_seen_from(np.array([0.0, 0.0, 1.0]), points, triangles, truth), truth
     for name, make in (("generated mannequin", make_segmented_mannequin),
                        ("generated skirt, T-pose", make_skirted_humanoid)):
-        made = make()
-        triangles, _ = triangulate(made.face_counts, made.face_indices)
-        truth = {n: made.joints[n] for n in SAMPLE_MARKERS}
-        yield name, PolygonMesh(made.points, made.face_counts, made.face_indices, name=name), \
-            markers_seen_from(np.array([0.0, 0.0, 1.0]), made.points, triangles, truth), truth
+        mesh, markers, truth = marked_body(make(), name)
+        yield name, mesh, dict(zip(markers.names, markers.positions)), truth
     for name in BODIES:
         points, triangles, truth, front = body(name)
         yield name, PolygonMesh(points, np.full(len(triangles), 3), triangles.ravel(), name=name), \

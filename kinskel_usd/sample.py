@@ -23,8 +23,14 @@ SAMPLE_MARKERS = ("Hips", "Spine", "Spine1", "Neck", "Head") + tuple(
 
 def sample_humanoid():
     """``(mesh, markers, joints)`` of the built-in humanoid (metres, +Y up, facing +Z)."""
-    body = make_humanoid()
-    mesh = PolygonMesh(body.points, body.face_counts, body.face_indices, name="humanoid")
+    return marked_body(make_humanoid(), "humanoid")
+
+
+def marked_body(body, name):
+    """``(mesh, markers, joints)`` of a generated :class:`~kinskel_usd.geometry.sample_body.Humanoid`
+    (the sample, the segmented mannequin, the skirt), its :data:`SAMPLE_MARKERS` clicked
+    from the front."""
+    mesh = PolygonMesh(body.points, body.face_counts, body.face_indices, name=name)
     triangles, _ = triangulate(body.face_counts, body.face_indices)
     clicked = markers_seen_from(np.array([0.0, 0.0, 1.0]), body.points, triangles,
                                 {n: body.joints[n] for n in SAMPLE_MARKERS})

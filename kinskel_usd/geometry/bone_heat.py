@@ -26,12 +26,11 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
 
 from ..skeleton_tree import children_lists
 from .spd_solve import spd_factor
 from .laplacian import cotangent_laplacian, one_ring_areas
-from .surface import enclosed_volume, vertex_normals
+from .surface import enclosed_volume, mesh_parts, vertex_normals
 
 #: c in H_jj = c / d_j^2 (Baran & Popovic use 1; Blender's solve amounts to 4).
 HEAT = 4.0
@@ -110,10 +109,7 @@ def outward_normals(vertices, triangles):
     if (counts > 1).sum() > MISWOUND * len(keys):
         return None
     normals = vertex_normals(vertices, triangles)
-    edges = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]]])
-    graph = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
-    _, part = connected_components(graph, directed=False)
-    triangle_part = part[triangles[:, 0]]
+    triangle_part = mesh_parts(vertices, triangles)[triangles[:, 0]]
     for label in np.unique(triangle_part):
         mine = triangles[triangle_part == label]
         corners = np.unique(mine)

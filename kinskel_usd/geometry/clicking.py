@@ -11,9 +11,10 @@ from .surface import vertex_normals
 def markers_seen_from(front, vertices, triangles, joints):
     """Where a person looking along ``-front`` would click to mark each joint.
 
-    The inverse of :func:`~kinskel_usd.geometry.correspondence.place_joints`, for making markers from known joints (the sample
-    humanoid, tests on bodies with ground-truth joints): each joint is seen from in front
-    of the body and marked on the first surface the viewing ray meets. A joint in a gap
+    The inverse of :func:`~kinskel_usd.geometry.correspondence.place_joints`, for making
+    markers from known joints (the sample humanoid, tests on bodies with ground-truth
+    joints): each joint is seen from in front of the body and marked on the first surface
+    the viewing ray meets. A joint in a gap
     between separate parts (nothing in front of it) is marked next to the gap: on the
     first surface in front of the front-facing vertex whose viewing line passes nearest
     the joint's.

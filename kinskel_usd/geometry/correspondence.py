@@ -272,8 +272,9 @@ def _under_the_shin(vertices, contracted, knee, line, axes):
 
     A foot seen from the front is seen along its length, and on a foot of its own (a shoe,
     a robot's foot part) or at the toes its contracted curve runs along the viewing line
-    too, so neither says how deep the ankle is; the shin above it does. The shin's axis runs from the knee
-    joint through the middle of the contracted shin halfway down to the marker. Returns
+    too, so neither says how deep the ankle is; the shin above it does. The shin's axis
+    runs from the knee joint through the middle of the contracted shin halfway down to the
+    marker. Returns
     None when the line misses the body, or when it meets that axis along it rather than
     across, or not within twice the foot's depth (beyond the foot's back a little is the
     gap between a shin and a foot made as separate parts).

@@ -18,8 +18,7 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-from scipy.sparse.csgraph import connected_components
-import scipy.sparse as sp
+from scipy.spatial import cKDTree
 
 from ..roles import ARM, CENTRE, LEFT, LEG, RIGHT
 
@@ -126,13 +125,11 @@ def attach_unplaced(parents, placed, positions, links, roles, names=None):
 def cluster_gaps(vertices, labels, joint, count):
     """``(count,)``: the shortest distance from the vertices of ``joint``'s cluster to
     those of every cluster (inf for empty ones, 0 for its own)."""
-    from scipy.spatial import cKDTree
-
     own = vertices[labels == joint]
     gaps = np.full(count, np.inf)
     if not len(own):
         return gaps
-    distance, nearest = cKDTree(own).query(vertices)
+    distance, _ = cKDTree(own).query(vertices)
     np.minimum.at(gaps, labels, distance)
     return gaps
 
@@ -182,11 +179,3 @@ def tree_faults(parents, roles):
         elif rc in ARM and rp in LEG:
             faults.append((child, int(parent), "an arm hangs from a leg"))
     return faults
-
-
-def is_connected(parents):
-    """Whether ``parents`` is one tree (a single root)."""
-    k = len(parents)
-    child = np.flatnonzero(parents >= 0)
-    graph = sp.coo_matrix((np.ones(len(child)), (child, parents[child])), shape=(k, k))
-    return connected_components(graph, directed=False)[0] == 1

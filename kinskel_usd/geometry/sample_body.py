@@ -74,8 +74,13 @@ def joint_layout(height=1.75, arm_angle=45.0):
         if name.startswith("Left"):
             mirrored = joints[name].copy()
             mirrored[0] = -mirrored[0]
-            joints["Right" + name[4:]] = mirrored
+            joints[mirrored_name(name)] = mirrored
     return joints
+
+
+def mirrored_name(name):
+    """The right-side joint of a ``Left…`` one; other names stay as they are."""
+    return "Right" + name[4:] if name.startswith("Left") else name
 
 
 #: (from, to, radius at from, radius at to), metres for a 1.75 m body
@@ -94,8 +99,7 @@ def _bones(joints, scale):
     for a, b, ra, rb in _BONES:
         yield joints[a], joints[b], ra * scale, rb * scale
         if a.startswith("Left") or b.startswith("Left"):
-            mirror = lambda n: "Right" + n[4:] if n.startswith("Left") else n
-            yield joints[mirror(a)], joints[mirror(b)], ra * scale, rb * scale
+            yield joints[mirrored_name(a)], joints[mirrored_name(b)], ra * scale, rb * scale
 
 
 def round_cone_distance(points, a, b, ra, rb):
@@ -135,11 +139,11 @@ def body_distance(axes, joints, scale=1.0, smoothness=0.02):
     return capsule_union(axes, _bones(joints, scale), smoothness * scale, far=10.0 * scale)
 
 
-def capsule_union(axes, capsules, k, *, far=10.0, start=None):
-    """Smooth union (blend width ``k``) of tapered capsules ``(a, b, ra, rb)`` on a grid,
-    over ``start`` (a grid of values to blend into) if given."""
+def capsule_union(axes, capsules, k, *, far=10.0):
+    """Smooth union (blend width ``k``) of tapered capsules ``(a, b, ra, rb)`` on a grid;
+    ``far`` where no capsule reaches."""
     spacing = axes[0][1] - axes[0][0]
-    result = np.full([len(a) for a in axes], far) if start is None else start.copy()
+    result = np.full([len(a) for a in axes], far)
     for a, b, ra, rb in capsules:
         margin = max(ra, rb) + k + 2 * spacing
         box = [np.flatnonzero((axis >= min(a[i], b[i]) - margin) & (axis <= max(a[i], b[i]) + margin))

@@ -14,7 +14,8 @@ from __future__ import annotations
 import numpy as np
 
 from .sample_body import (_BONES, body_distance, body_grid, capsule_union, joint_layout,
-                          round_cone_distance, smooth_union, standing_on_floor, surface_nets)
+                          mirrored_name, round_cone_distance, smooth_union, standing_on_floor,
+                          surface_nets)
 
 #: Segments of the mannequin: (bones, joints where the segment ends in a gap). Left side
 #: only; the right one mirrors it.
@@ -33,10 +34,6 @@ _SEGMENTS = (
 _RADII = {(a, b): (ra, rb) for a, b, ra, rb in _BONES}
 
 
-def _mirror(name):
-    return "Right" + name[4:] if name.startswith("Left") else name
-
-
 def _unmirror(name):
     return "Left" + name[5:] if name.startswith("Right") else name
 
@@ -45,12 +42,12 @@ def _segments():
     """Every segment of both sides: ``(bones, gap joints)``. The torso holds both
     shoulders and both hips."""
     torso, torso_gaps = _SEGMENTS[0]
-    yield (list(torso) + [tuple(map(_mirror, bone)) for bone in torso if _mirror(bone[1]) != bone[1]],
-           set(torso_gaps) | {_mirror(g) for g in torso_gaps})
+    yield (list(torso) + [tuple(map(mirrored_name, bone)) for bone in torso if mirrored_name(bone[1]) != bone[1]],
+           set(torso_gaps) | {mirrored_name(g) for g in torso_gaps})
     for bones, gaps in _SEGMENTS[1:]:
         yield list(bones), set(gaps)
-        if any(_mirror(n) != n for bone in bones for n in bone):
-            yield [tuple(map(_mirror, bone)) for bone in bones], {_mirror(g) for g in gaps}
+        if any(mirrored_name(n) != n for bone in bones for n in bone):
+            yield [tuple(map(mirrored_name, bone)) for bone in bones], {mirrored_name(g) for g in gaps}
 
 
 def _capsule(joints, a, b, gaps, gap, scale):

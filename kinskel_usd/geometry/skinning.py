@@ -6,6 +6,8 @@ import numpy as np
 from ..skeleton_tree import children_lists
 from .bone_heat import top_influences
 from .closest import closest_points
+from .rays import RayCaster
+from .surface import mesh_parts
 
 
 def _point_segment_distance(points, a, b):
@@ -151,9 +153,6 @@ def parts_follow_one_bone(vertices, triangles, indices, weights, frames):
     indices, weights : (v, m) ndarrays
         Copies; one part's rows are ``[j, j, …]`` and ``[1, 0, …]``.
     """
-    from .rays import RayCaster
-    from .surface import mesh_parts
-
     joints = frames[:, :3, 3]
     parts = mesh_parts(vertices, triangles)
     if parts.max() == 0:

@@ -187,7 +187,7 @@ def enclosed_volume(vertices, triangles):
 
 def mesh_parts(vertices, triangles):
     """``(v,)`` int64: the connected part of the mesh each vertex belongs to."""
-    from scipy.sparse import coo_matrix
+    from scipy.sparse import coo_matrix  # here: the rest of this module needs numpy only
     from scipy.sparse.csgraph import connected_components
 
     edges = unique_edges(triangles)

@@ -171,7 +171,7 @@ def tree(mesh, surface, contracted, placement, markers, roles, *, options):
     if faults:
         child, parent, what = faults[0]
         raise ImplausibleRigError(f"{mesh.name}: the tree hangs joint {names[child]!r} from "
-                            f"{names[parent]!r}: {what}; nothing was written")
+                                  f"{names[parent]!r}: {what}; nothing was written")
     return JointTree(labels, links, root, parents, topological_order(parents, root))
 
 

@@ -6,14 +6,14 @@ import warnings
 import numpy as np
 import pytest
 
-from kinskel_usd.errors import BadInputError
+from kinskel_usd.errors import ImplausibleRigError
 from kinskel_usd.geometry.clicking import markers_seen_from
 from kinskel_usd.geometry.sample_characters import make_segmented_mannequin, make_skirted_humanoid
 from kinskel_usd.geometry.surface import triangulate
 from kinskel_usd.model import Markers, PolygonMesh
 from kinskel_usd.pipeline.rig import rig_mesh
-from kinskel_usd.sample import SAMPLE_MARKERS
-from realdata import CMU_PARENTS, LIMBS, character
+from kinskel_usd.sample import SAMPLE_MARKERS, marked_body
+from realdata import CMU_PARENTS, LIMBS, body, character
 
 FRONT = np.array([0.0, 0.0, 1.0])
 
@@ -36,25 +36,38 @@ def _rig(points, counts, indices, truth, names=None):
     return parents, error, [str(w.message) for w in caught]
 
 
-def _triangle_mesh(points, triangles):
-    return points, np.full(len(triangles), 3), triangles.ravel()
+GENERATED = {"mannequin": make_segmented_mannequin, "skirt": make_skirted_humanoid}
+
+
+def _subject(which):
+    """``(points, face counts, face indices, true joints)`` of a character by name: a
+    generated one, a MakeHuman body or a character from another source."""
+    if which in GENERATED:
+        made = GENERATED[which]()
+        return made.points, made.face_counts, made.face_indices, {
+            n: made.joints[n] for n in SAMPLE_MARKERS}
+    if which.startswith("mh_"):
+        points, triangles, joints, _ = body(which)
+        truth = {n: joints[n] for n in SAMPLE_MARKERS}
+    else:
+        points, triangles, truth = character(which)
+    return points, np.full(len(triangles), 3), triangles.ravel(), truth
 
 
 @pytest.mark.parametrize("name", ["quaternius_male", "robot_expressive"])
 def test_characters_from_other_sources_get_the_cmu_tree_and_their_limb_joints(name):
-    points, triangles, truth = character(name)
-    parents, error, caught = _rig(*_triangle_mesh(points, triangles), truth)
+    *mesh, truth = _subject(name)
+    parents, error, caught = _rig(*mesh, truth)
     assert parents == {n: CMU_PARENTS[n] for n in truth}
     limbs = [error[n] for n in truth if n in LIMBS]
     assert np.mean(limbs) <= 1.5 and max(limbs) <= 4.0, error
     assert not [w for w in caught if "linked" in w or "hangs from" in w], caught
 
 
-@pytest.mark.parametrize("make", [make_segmented_mannequin, make_skirted_humanoid])
-def test_generated_mannequin_and_skirt_get_the_cmu_tree(make):
-    body = make()
-    truth = {n: body.joints[n] for n in SAMPLE_MARKERS}
-    parents, error, caught = _rig(body.points, body.face_counts, body.face_indices, truth)
+@pytest.mark.parametrize("which", sorted(GENERATED))
+def test_generated_mannequin_and_skirt_get_the_cmu_tree(which):
+    *mesh, truth = _subject(which)
+    parents, error, caught = _rig(*mesh, truth)
     assert parents == CMU_PARENTS
     limbs = [error[n] for n in LIMBS]
     # measured 2026-12-16: mannequin 0.97 % mean, 2.45 % worst (toes); skirt 0.47 %, 1.56 %
@@ -64,21 +77,21 @@ def test_generated_mannequin_and_skirt_get_the_cmu_tree(make):
 def test_segmented_mannequin_parts_are_closed_and_apart():
     from kinskel_usd.geometry.surface import is_closed, mesh_parts
 
-    body = make_segmented_mannequin()
-    triangles, _ = triangulate(body.face_counts, body.face_indices)
-    parts = mesh_parts(body.points, triangles)
+    made = make_segmented_mannequin()
+    triangles, _ = triangulate(made.face_counts, made.face_indices)
+    parts = mesh_parts(made.points, triangles)
     assert parts.max() + 1 == 16 and is_closed(triangles)
     # the knee lies in the gap: no part contains it within a centimetre
-    knee = body.joints["LeftLeg"]
-    assert np.linalg.norm(body.points - knee, axis=1).min() > 0.005
+    knee = made.joints["LeftLeg"]
+    assert np.linalg.norm(made.points - knee, axis=1).min() > 0.005
 
 
 def test_markers_named_the_wrong_way_round_are_warned_about():
-    points, triangles, truth = character("quaternius_male")
+    *mesh, truth = _subject("quaternius_male")
     names = [("RightHand" if n == "LeftHand" else "LeftHand" if n == "RightHand" else n)
              for n in truth]
     # the hands swapped: the names give a tree, and the geometry says where it is wrong
-    parents, error, caught = _rig(*_triangle_mesh(points, triangles), truth, names)
+    parents, error, caught = _rig(*mesh, truth, names)
     said = [w for w in caught if "linked by their names" in w]
     assert len(said) == 2 and all("Hand" in w and "ForeArm" in w for w in said), caught
 
@@ -89,33 +102,14 @@ def _renamed(truth):
 
 @pytest.mark.parametrize("which", ["quaternius_male", "skirt", "mh_base_neutral"])
 def test_markers_with_unknown_names_still_get_the_humanoid_tree(which):
-    from realdata import body
-
-    if which == "skirt":
-        made = make_skirted_humanoid()
-        mesh = (made.points, made.face_counts, made.face_indices)
-        truth = {n: made.joints[n] for n in SAMPLE_MARKERS}
-    elif which == "mh_base_neutral":
-        points, triangles, joints, _ = body(which)
-        mesh, truth = _triangle_mesh(points, triangles), {n: joints[n] for n in SAMPLE_MARKERS}
-    else:
-        points, triangles, truth = character(which)
-        mesh = _triangle_mesh(points, triangles)
+    *mesh, truth = _subject(which)
     parents, error, caught = _rig(*mesh, truth, _renamed(truth))
     assert parents == CMU_PARENTS
 
 
 @pytest.mark.parametrize("which", ["robot_expressive", "mannequin"])
 def test_unknown_names_on_separate_parts_are_an_error_naming_the_joints(which):
-    from kinskel_usd.errors import ImplausibleRigError
-
-    if which == "mannequin":
-        made = make_segmented_mannequin()
-        mesh = (made.points, made.face_counts, made.face_indices)
-        truth = {n: made.joints[n] for n in SAMPLE_MARKERS}
-    else:
-        points, triangles, truth = character(which)
-        mesh = _triangle_mesh(points, triangles)
+    *mesh, truth = _subject(which)
     with pytest.raises(ImplausibleRigError, match=r"could not be placed in a humanoid tree") as caught:
         _rig(*mesh, truth, _renamed(truth))
     assert "'j" in str(caught.value)
@@ -124,15 +118,12 @@ def test_unknown_names_on_separate_parts_are_an_error_naming_the_joints(which):
 def test_each_rigid_segment_follows_one_bone_and_the_torso_bends():
     from kinskel_usd.geometry.surface import mesh_parts
 
-    body = make_segmented_mannequin()
-    triangles, _ = triangulate(body.face_counts, body.face_indices)
-    clicked = markers_seen_from(FRONT, body.points, triangles,
-                                {n: body.joints[n] for n in SAMPLE_MARKERS})
+    mesh, markers, _ = marked_body(make_segmented_mannequin(), "mannequin")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        result = rig_mesh(PolygonMesh(body.points, body.face_counts, body.face_indices, name="m"),
-                          Markers(tuple(clicked), np.array(list(clicked.values()))))
-    parts = mesh_parts(body.points, triangles)
+        result = rig_mesh(mesh, markers)
+    triangles, _ = triangulate(mesh.face_counts, mesh.face_indices)
+    parts = mesh_parts(mesh.points, triangles)
     drivers = []
     for part in range(parts.max() + 1):
         w, i = result.weights.weights[parts == part], result.weights.indices[parts == part]
