@@ -14,9 +14,12 @@ __version__ = "0.1.0"
 _EXPORTS = {
     **{name: ".api" for name in ("rig", "rig_file", "import_mesh", "retarget", "retarget_file",
                                  "pose_file", "animate_file", "demo")},
-    **{name: ".results" for name in ("RigResult", "RetargetResult", "AnimateResult",
-                                     "ImportResult", "PoseResult", "DemoResult")},
-    **{name: ".errors" for name in ("KinskelError", "BadInputError", "ContractionError")},
+    **{name: ".proposing" for name in ("propose_markers", "propose_markers_file")},
+    **{name: ".results" for name in ("RigResult", "MarkersResult", "RetargetResult",
+                                     "AnimateResult", "ImportResult", "PoseResult",
+                                     "DemoResult")},
+    **{name: ".errors" for name in ("KinskelError", "BadInputError", "ContractionError",
+                                    "NotHumanoidError")},
     **{name: ".model" for name in ("Markers", "PolygonMesh", "Skeleton", "SkinWeights")},
     **{name: ".options" for name in ("ContractionOptions", "RigOptions")},
 }

@@ -11,18 +11,20 @@ import time
 import warnings
 from pathlib import Path
 
-from .errors import BadInputError, KinskelError
+from .errors import BadInputError, KinskelError, NotHumanoidError
 from .files import write_text
 from .marker_files import read_markers_json
 from .mesh_files import read_mesh_file
 from .model import Markers
-from .pipeline.rig import MIN_MARKERS, rig_mesh
+from .options import RigOptions
+from .pipeline.proposal import MIN_MARKERS
+from .pipeline.rig import rig_mesh
 from .pipeline.runner import recorded_warnings
 from .results import (AnimateResult, DemoResult, ImportResult, PoseResult, RetargetResult,
                       RigResult)
 
 
-def rig(stage, *, markers=None, mesh=None, options=None, progress=None):
+def rig(stage, *, markers=None, mesh=None, options=None, progress=None, up=None):
     """Build a skeleton inside the body mesh of a stage and bind the mesh to it.
 
     Parameters
@@ -32,10 +34,14 @@ def rig(stage, *, markers=None, mesh=None, options=None, progress=None):
     markers : Markers, mapping or str/Path, optional
         Markers in world space: a :class:`Markers`, ``{"Joint": [x, y, z]}``, or a JSON
         file. Default: the stage's own marker prims (``KinskelJointMarkerAPI``).
+        With none (no prims, no file) or only a few, the rest are proposed from the mesh
+        (:attr:`RigOptions.propose`); the report says which, and how sure.
     mesh : str, optional
         Prim path of the body mesh; default the stage's only mesh.
     options : RigOptions, optional
     progress : callable(done, total, message), optional
+    up : (3,) array_like, optional
+        The body's up direction; default the stage's ``upAxis``.
 
     Returns
     -------
@@ -44,24 +50,31 @@ def rig(stage, *, markers=None, mesh=None, options=None, progress=None):
     Raises
     ------
     BadInputError
-        No usable mesh, too few markers, a bad markers file.
+        No usable mesh, too few markers, a bad markers file, a mesh that is not a
+        standing humanoid when markers are to be proposed.
     """
     from .usd.character import write_character_rig
     from .usd.read import ONLY_MESH, choose_mesh, read_markers, read_mesh, stage_name, up_vector
+    from .usd.write import skel_root_path
 
     started = time.perf_counter()
     with recorded_warnings() as caught:
         prim, choice = choose_mesh(stage, mesh)
         if mesh is None and choice != ONLY_MESH:
             warnings.warn(f"body mesh: <{prim.GetPath()}>, {choice}")
+        skel_root_path(prim)  # a mesh no SkelRoot can hold fails before any work
         polygons, _ = read_mesh(prim)
         found = _markers(markers) if markers is not None else read_markers(stage)
-        if len(found) < MIN_MARKERS:
+        if (options or RigOptions()).propose == "never" and len(found) < MIN_MARKERS:
             raise BadInputError(f"{stage_name(stage)}: {len(found)} joint marker(s) found; a "
                                 f"skeleton needs at least {MIN_MARKERS} (add marker prims or "
                                 "pass --markers FILE.json)")
         read_time = time.perf_counter() - started
-        result = rig_mesh(polygons, found, up=up_vector(stage), options=options, progress=progress)
+        try:
+            result = rig_mesh(polygons, found, up=up_vector(stage) if up is None else up,
+                              options=options, progress=progress)
+        except NotHumanoidError as error:
+            raise NotHumanoidError(f"{stage_name(stage)}: {error}", error.part) from None
         started = time.perf_counter()
         paths, bound, skipped = write_character_rig(stage, prim, result)
     report = result.report
@@ -87,7 +100,7 @@ def _markers(markers):
 
 
 def rig_file(input_path, output_path, *, markers=None, mesh=None, report_path=None,
-             options=None, overwrite=False, progress=None, layer=False):
+             options=None, overwrite=False, progress=None, layer=False, up=None):
     """Rig a USD file and write the result to another file.
 
     The output keeps everything the input composes to (flattened) and adds the rig; with
@@ -105,7 +118,7 @@ def rig_file(input_path, output_path, *, markers=None, mesh=None, report_path=No
     check_output_path(output_path, inputs=[input_path], overwrite=overwrite)
     stage = stage_to_write(input_path, output_path, layer)
     opened = time.perf_counter() - started
-    result = rig(stage, markers=markers, mesh=mesh, options=options, progress=progress)
+    result = rig(stage, markers=markers, mesh=mesh, options=options, progress=progress, up=up)
     started = time.perf_counter()
     point_sublayer(stage, input_path, output_path, layer)
     save_layer(stage.GetRootLayer(), output_path)

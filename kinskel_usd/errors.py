@@ -24,3 +24,14 @@ class ContractionError(KinskelError):
 class ImplausibleRigError(KinskelError):
     """The rig came out in a way no rig is made (a leg hanging from an arm, a left joint from
     a right one), so it is not written: exit code 1. The message names the joints."""
+
+
+class NotHumanoidError(BadInputError):
+    """Markers were to be proposed, but the mesh is not a humanoid standing on its feet (or
+    its limbs cannot be found). ``part`` names what was not found: ``"arm"``, ``"leg"``,
+    ``"head"`` or None."""
+
+    def __init__(self, message, part=None):
+        super().__init__(message)
+        self.part = part
+

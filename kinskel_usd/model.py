@@ -68,6 +68,10 @@ class PolygonMesh:
         object.__setattr__(self, "face_indices", indices)
 
 
+#: Who placed a marker (:attr:`Markers.sources`).
+USER, AUTO = "user", "auto"
+
+
 @dataclass(frozen=True)
 class Markers:
     """Joint markers: surface points a person clicked, one per joint.
@@ -78,16 +82,32 @@ class Markers:
         Joint names, unique.
     positions : (k, 3) float64 ndarray
         Marker positions in the same space as the mesh points.
+    sources : tuple of str
+        Who placed each marker: ``"user"`` (a person, the default) or ``"auto"`` (proposed
+        from the mesh).
+    confidence : (k,) float64 ndarray
+        How sure the proposal is, in [0, 1]; 1 for a person's markers (the default).
     """
 
     names: tuple
     positions: np.ndarray
+    sources: tuple = None
+    confidence: np.ndarray = None
 
     def __post_init__(self):
         names = tuple(str(n) for n in self.names)
         positions = _points("markers", self.positions) if len(names) else np.zeros((0, 3))
         if len(names) != len(positions):
             raise BadInputError(f"markers: {len(names)} names but {len(positions)} positions")
+        sources = tuple(USER for _ in names) if self.sources is None else tuple(map(str, self.sources))
+        if len(sources) != len(names) or not set(sources) <= {USER, AUTO}:
+            raise BadInputError(f"markers: sources must be {USER!r} or {AUTO!r}, one per marker")
+        confidence = (np.ones(len(names)) if self.confidence is None
+                      else np.asarray(self.confidence, dtype=np.float64).ravel())
+        if len(confidence) != len(names) or not ((confidence >= 0) & (confidence <= 1)).all():
+            raise BadInputError("markers: confidences must be in [0, 1], one per marker")
+        object.__setattr__(self, "sources", sources)
+        object.__setattr__(self, "confidence", confidence)
         seen = set()
         for name in names:
             if not name:

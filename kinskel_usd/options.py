@@ -6,6 +6,7 @@ on whether a body is modelled in metres, decimetres or centimetres.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, fields
 
 
@@ -52,6 +53,10 @@ class ContractionOptions:
         return ";".join(f"{f.name}={getattr(self, f.name)!r}" for f in fields(self))
 
 
+#: Values of :attr:`RigOptions.propose`.
+PROPOSE_MODES = ("auto", "missing", "never")
+
+
 @dataclass(frozen=True)
 class RigOptions:
     """Options of :func:`kinskel_usd.rig`.
@@ -72,6 +77,14 @@ class RigOptions:
         ``"rigid"``: every point follows its nearest bone. Default ``"heat"``.
     max_influences : int
         Joints that may move one point (heat weights). Default 4.
+    propose : str
+        Markers proposed from the mesh (:func:`kinskel_usd.propose_markers`):
+        ``"auto"`` fills in the 19 standard joints when fewer than 9 markers are given
+        (none, or a few corrections); ``"missing"`` fills in whichever of them are not
+        given; ``"never"`` rigs the given markers only. A given marker always wins over a
+        proposal for the same joint. Default ``"auto"``.
+    front : (3,) tuple of float or None
+        The direction the body faces, for proposals; None finds it from the toes.
     """
 
     contraction: ContractionOptions = field(default_factory=ContractionOptions)
@@ -80,11 +93,37 @@ class RigOptions:
     cache_dir: str | None = None
     weights: str = "heat"
     max_influences: int = 4
+    propose: str = "auto"
+    front: tuple | None = None
 
     def __post_init__(self):
         from .errors import BadInputError
+
+        if self.propose not in PROPOSE_MODES:
+            raise BadInputError(f"propose must be one of {', '.join(PROPOSE_MODES)}, got "
+                                f"{self.propose!r}")
+        if self.front is not None:
+            front = tuple(float(x) for x in self.front)
+            if len(front) != 3 or not all(map(math.isfinite, front)) or not any(front):
+                raise BadInputError(f"front must be a non-zero 3-vector, got {self.front!r}")
+            object.__setattr__(self, "front", front)
 
         if self.weights not in ("heat", "rigid"):
             raise BadInputError(f"weights must be 'heat' or 'rigid', got {self.weights!r}")
         if not 1 <= int(self.max_influences) <= 16:
             raise BadInputError(f"max_influences must be 1..16, got {self.max_influences!r}")
+
+
+def axis_vector(text):
+    """``"+Z"``, ``"-x"``, ``"Y"`` -> the unit vector along that axis, as a tuple."""
+    from .errors import BadInputError
+
+    value = str(text).strip().upper()
+    sign = -1.0 if value.startswith("-") else 1.0
+    letter = value.lstrip("+-")
+    if letter not in ("X", "Y", "Z") or len(value) - len(letter) > 1:
+        raise BadInputError(f"an axis must be X, Y or Z with an optional sign (+Z, -X), got {text!r}")
+    vector = [0.0, 0.0, 0.0]
+    vector["XYZ".index(letter)] = sign
+    return tuple(vector)
+

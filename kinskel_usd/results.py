@@ -44,6 +44,27 @@ class RigResult(_Result):
 
 
 @dataclass
+class MarkersResult(_Result):
+    """What :func:`~kinskel_usd.propose_markers_file` did.
+
+    Attributes
+    ----------
+    markers : Markers
+        All markers of the output: the person's and the proposed (``sources`` ``"auto"``).
+    report : dict
+        Every marker with its position, source and confidence; time; warnings.
+    warnings : list of str
+    """
+
+    markers: object
+
+    @property
+    def proposed(self):
+        """Names of the markers proposed from the mesh."""
+        return [n for n, s in zip(self.markers.names, self.markers.sources) if s != "user"]
+
+
+@dataclass
 class RetargetResult(_Result):
     """What :func:`~kinskel_usd.retarget` and :func:`~kinskel_usd.retarget_file` did.
 

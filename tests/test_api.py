@@ -61,4 +61,5 @@ def test_bad_input_raises_the_documented_error_type():
         kinskel_usd.rig(stage)
     asset = _asset_layer()
     with pytest.raises(kinskel_usd.BadInputError, match="needs at least 2"):
-        kinskel_usd.rig(Usd.Stage.Open(asset), markers={"Hips": np.array([0.0, 1.0, 0.1])})
+        kinskel_usd.rig(Usd.Stage.Open(asset), markers={"Hips": np.array([0.0, 1.0, 0.1])},
+                        options=kinskel_usd.RigOptions(propose="never"))

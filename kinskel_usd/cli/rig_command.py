@@ -9,6 +9,7 @@ def add_parser(sub):
     parser.add_argument("input", help="the USD file holding the mesh (and markers)")
     parser.add_argument("-o", "--output", required=True, help="the USD file to write")
     parser.add_argument("--markers", help="JSON markers in world space, instead of the stage's")
+    add_proposal_arguments(parser)
     parser.add_argument("--mesh", help="prim path of the body mesh (default: the only mesh)")
     parser.add_argument("--report", help="write a JSON report of joints, contraction and timings")
     parser.add_argument("--weights", choices=("heat", "rigid"), default="heat",
@@ -22,21 +23,42 @@ def add_parser(sub):
     parser.set_defaults(run=run)
 
 
+def add_proposal_arguments(parser, *, propose=True):
+    """``--propose``, ``--front`` and ``--up``: how markers are proposed from the mesh."""
+    if propose:
+        parser.add_argument("--propose", choices=("auto", "missing", "never"), default="auto",
+                            help="propose markers from the mesh: when fewer than 9 are given "
+                            "(auto, the default), for every standard joint not given "
+                            "(missing), or never")
+    parser.add_argument("--front", help="the direction the body faces, e.g. +Z or -X "
+                        "(default: found from the toes)")
+    parser.add_argument("--up", help="the body's up axis, e.g. +Y or +Z (default: the "
+                        "stage's upAxis)")
+
+
 def run(args):
     from ..api import rig_file
-    from ..options import RigOptions
+    from ..options import RigOptions, axis_vector
     from .progress import progress_for
 
     with progress_for(args) as progress:
         result = rig_file(args.input, args.output, markers=args.markers, mesh=args.mesh,
                           report_path=args.report,
                           options=RigOptions(use_cache=not args.no_cache, weights=args.weights,
-                                             max_influences=args.max_influences),
-                          overwrite=args.overwrite, progress=progress, layer=args.layer)
+                                             max_influences=args.max_influences,
+                                             propose=args.propose,
+                                             front=axis_vector(args.front) if args.front else None),
+                          overwrite=args.overwrite, progress=progress, layer=args.layer,
+                          up=axis_vector(args.up) if args.up else None)
     if not args.quiet:
         contraction = result.report["contraction"]
         print(f"wrote {args.output}: {len(result.skeleton.names)} joints under "
               f"{result.skeleton_path}, mesh {result.mesh_path} bound "
               f"(contraction: {contraction['iterations']} iterations, area ratio "
               f"{contraction['area_ratio']:.3g}, cache {result.report['cache']})")
+        proposed = [j for j in result.report["joints"] if j["source"] == "auto"]
+        if proposed:
+            print(f"  {len(proposed)} of the markers proposed from the mesh (confidence "
+                  f"{min(j['confidence'] for j in proposed):.2f} to "
+                  f"{max(j['confidence'] for j in proposed):.2f}; --report lists them)")
     return 0

@@ -1,6 +1,9 @@
 """The rig as stages: mesh + markers -> skeleton + skin weights.
 
     intake    mesh                                   -> Surface (triangles, welded, unit size)
+    markers   mesh, surface, given markers, up       -> Markers (the given ones, and proposals
+                                                        for the standard joints they leave out)
+    roles     markers                                -> JointRoles (read from the names once)
     contract  surface                                -> Contraction (cached on disk)
     place     surface, contract, markers, roles, up  -> JointPlacement
     tree      mesh, surface, contract, place, markers, roles -> JointTree (clusters, links,
@@ -12,7 +15,7 @@
 
 Every stage is a plain function of plain data (no USD, no timing, caching or warning
 capture: :func:`~kinskel_usd.pipeline.runner.run_stages` does those). Roles and sides are
-read from the marker names once, in :func:`rig_mesh`, and passed down as arrays. To swap a
+read from the marker names once, in the ``roles`` stage, and passed down as arrays. To swap a
 stage (a proxy contraction for big scans) or add one (markers proposed from the mesh),
 give :func:`rig_mesh` other ``stages``, made with
 :func:`~kinskel_usd.pipeline.runner.replace_stage` or
@@ -26,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import naming
-from ..errors import BadInputError, ImplausibleRigError
+from ..errors import ImplausibleRigError
 from ..geometry.bone_heat import bone_heat_weights, skeleton_bones
 from ..geometry.contraction import contract as contract_surface
 from ..geometry.correspondence import place_joints
@@ -42,11 +45,10 @@ from ..geometry.surface import is_closed, prepare_surface
 from ..model import Markers, PolygonMesh, RigReport, Skeleton, SkinWeights
 from ..options import RigOptions
 from ..skeleton_tree import reindexed, topological_order
+from .proposal import complete_markers, marker_roles
 from .runner import Stage, recorded_warnings, run_stages
 from .stage_cache import StageCache
 
-#: Fewest markers that make a skeleton (one bone).
-MIN_MARKERS = 2
 #: Unnamed markers from this many on are taken for a humanoid's (trunk and four limbs).
 MIN_INFERRED = 9
 
@@ -234,7 +236,8 @@ def skeleton(mesh, markers, surface, placement, joints, joint_frames_, skin, *, 
     report.joints = [
         {"name": names[i], "marker": markers.names[j],
          "parent": names[parents[i]] if parents[i] >= 0 else None,
-         "position": world[i, :3, 3].tolist(), "placement": placement.methods[j]}
+         "position": world[i, :3, 3].tolist(), "placement": placement.methods[j],
+         "source": markers.sources[j], "confidence": round(float(markers.confidence[j]), 3)}
         for i, j in enumerate(order)]
     return MeshRig(Skeleton(names, parents, world), tuple(markers.names[j] for j in order),
                    SkinWeights(new_index[skin.indices[surface.point_vertex]],
@@ -245,6 +248,9 @@ def skeleton(mesh, markers, surface, placement, joints, joint_frames_, skin, *, 
 #: The rig's stages, in order (see the module docstring).
 RIG_STAGES = (
     Stage("intake", intake, ("mesh",)),
+    Stage("markers", complete_markers, ("mesh", "intake", "given", "up"),
+          option_fields=("propose", "front")),
+    Stage("roles", marker_roles, ("markers",)),
     Stage("contract", contract, ("intake",), option_fields=("contraction",), cached=True,
           reports_progress=True),
     Stage("place", place, ("intake", "contract", "markers", "roles", "up"),
@@ -267,6 +273,7 @@ def rig_mesh(mesh, markers, *, up=(0.0, 1.0, 0.0), options=None, progress=None,
     mesh : PolygonMesh
         Points in the space the markers are given in (world space, input units).
     markers : Markers
+        The person's markers (possibly none: see :attr:`RigOptions.propose`).
     up : (3,) array_like
         The asset's up direction.
     options : RigOptions, optional
@@ -283,16 +290,13 @@ def rig_mesh(mesh, markers, *, up=(0.0, 1.0, 0.0), options=None, progress=None,
     Raises
     ------
     BadInputError
-        Too few markers, or a mesh that cannot be used.
+        Too few markers, a mesh that cannot be used, or (proposing markers) a mesh that
+        is not a standing humanoid.
     """
     options = options or RigOptions()
     if not isinstance(mesh, PolygonMesh) or not isinstance(markers, Markers):
         raise TypeError("rig_mesh takes a PolygonMesh and Markers")
-    if len(markers) < MIN_MARKERS:
-        raise BadInputError(f"{mesh.name}: {len(markers)} marker(s) given; a skeleton needs at "
-                            f"least {MIN_MARKERS}")
-    inputs = {"mesh": mesh, "markers": markers, "roles": naming.joint_roles(markers.names),
-              "up": np.asarray(up, dtype=np.float64)}
+    inputs = {"mesh": mesh, "given": markers, "up": np.asarray(up, dtype=np.float64)}
     cache = StageCache(options.cache_dir) if options.use_cache else None
     with recorded_warnings() as caught:
         run = run_stages(stages, inputs, options=options, progress=progress, cache=cache)

@@ -5,7 +5,7 @@ import numpy as np
 from pxr import Gf, Sdf, UsdGeom, Vt
 
 from ..naming import unique_identifiers, valid_identifier
-from .schema import JOINT_ATTR, MARKER_API
+from .schema import CONFIDENCE_ATTR, JOINT_ATTR, MARKER_API, SOURCE_ATTR
 
 MARKERS_SCOPE = "Markers"
 
@@ -43,17 +43,23 @@ def define_mesh(stage, path, part):
 def define_markers(stage, parent, markers):
     """Author one Xform locator prim per marker under ``parent``/Markers.
 
-    Each prim gets ``KinskelJointMarkerAPI`` and an explicit ``kinskel:joint`` value (so a
-    reader without the plugin still finds the name) and a translate op at the marker.
+    Each prim gets ``KinskelJointMarkerAPI``, explicit ``kinskel:joint``, ``kinskel:source``
+    and ``kinskel:confidence`` values (so a reader without the plugin still finds them) and a
+    translate op at the marker. Prims already in the scope keep their names; new ones get
+    names of their own.
     """
     scope = UsdGeom.Scope.Define(stage, Sdf.Path(parent).AppendChild(MARKERS_SCOPE))
-    for prim_name, name, position in zip(unique_identifiers(markers.names), markers.names,
-                                         markers.positions):
+    taken = [child.GetName() for child in scope.GetPrim().GetChildren()]
+    names = unique_identifiers(taken + list(markers.names))[len(taken):]
+    for prim_name, name, position, source, confidence in zip(
+            names, markers.names, markers.positions, markers.sources, markers.confidence):
         xform = UsdGeom.Xform.Define(stage, scope.GetPath().AppendChild(prim_name))
         xform.AddTranslateOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(*position.tolist()))
         prim = xform.GetPrim()
         prim.AddAppliedSchema(MARKER_API)
         prim.CreateAttribute(JOINT_ATTR, Sdf.ValueTypeNames.String).Set(name)
+        prim.CreateAttribute(SOURCE_ATTR, Sdf.ValueTypeNames.Token).Set(source)
+        prim.CreateAttribute(CONFIDENCE_ATTR, Sdf.ValueTypeNames.Float).Set(float(confidence))
     return scope
 
 

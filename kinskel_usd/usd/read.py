@@ -7,10 +7,10 @@ import numpy as np
 from pxr import Sdf, Tf, Usd, UsdGeom
 
 from ..errors import BadInputError
-from ..model import Markers, PolygonMesh
+from ..model import AUTO, USER, Markers, PolygonMesh
 from .convert import matrix_from_usd, transform_points
 from .query import world_matrix
-from .schema import JOINT_ATTR, is_marker
+from .schema import CONFIDENCE_ATTR, JOINT_ATTR, SOURCE_ATTR, is_marker
 
 
 def open_stage(path):
@@ -150,12 +150,19 @@ def read_markers(stage):
     authored, for files read without the plugin); its joint name is that value, or the
     prim's name when the value is empty.
     """
-    names, positions, where = [], [], {}
+    names, positions, sources, confidences, where = [], [], [], [], {}
     for prim in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies()):
         if not is_marker(prim):
             continue
         attr = prim.GetAttribute(JOINT_ATTR)
         name = (attr.Get() if attr else None) or prim.GetName()
+        source, confidence = _authored(prim, SOURCE_ATTR, USER), _authored(prim, CONFIDENCE_ATTR, 1.0)
+        if source not in (USER, AUTO) or not 0.0 <= float(confidence) <= 1.0:
+            raise BadInputError(f"marker <{prim.GetPath()}>: kinskel:source must be "
+                                f"{USER!r} or {AUTO!r} and kinskel:confidence in [0, 1], got "
+                                f"{source!r} and {confidence!r}")
+        sources.append(source)
+        confidences.append(float(confidence))
         if name in where:
             raise BadInputError(f"markers <{where[name]}> and <{prim.GetPath()}> both mark joint {name!r}")
         where[name] = prim.GetPath()
@@ -164,7 +171,13 @@ def read_markers(stage):
             positions.append(world_matrix(prim)[:3, 3])
         else:
             raise BadInputError(f"marker <{prim.GetPath()}> is not an Xformable prim")
-    return Markers(tuple(names), np.array(positions).reshape(-1, 3))
+    return Markers(tuple(names), np.array(positions).reshape(-1, 3), tuple(sources),
+                   np.array(confidences))
+
+
+def _authored(prim, name, default):
+    attr = prim.GetAttribute(name)
+    return attr.Get() if attr and attr.HasAuthoredValue() else default
 
 
 def find_skeleton(stage, path=None):

@@ -13,6 +13,8 @@ from pxr import Plug, Usd
 
 MARKER_API = "KinskelJointMarkerAPI"
 JOINT_ATTR = "kinskel:joint"
+SOURCE_ATTR = "kinskel:source"
+CONFIDENCE_ATTR = "kinskel:confidence"
 
 
 def schema_folder():

@@ -197,16 +197,38 @@ def _(path):
                   Markers(markers.names, markers.positions * 1e3), meters=1e-3)
 
 
-@case("no markers", 2, "0 joint marker(s)")
+@case("no markers: all proposed from the mesh", 0, "")
 def _(path):
     points, counts, indices, _ = _humanoid()
     return _write(path, points, counts, indices, None)
 
 
-@case("one marker", 2, "1 joint marker(s)")
+@case("no markers, proposals off", 2, "0 joint marker(s)")
+def _(path):
+    points, counts, indices, _ = _humanoid()
+    return _write(path, points, counts, indices, None), ["--propose", "never"]
+
+
+@case("one marker, proposals off", 2, "1 joint marker(s)")
 def _(path):
     points, counts, indices, markers = _humanoid()
-    return _write(path, points, counts, indices, Markers(markers.names[:1], markers.positions[:1]))
+    return (_write(path, points, counts, indices, Markers(markers.names[:1], markers.positions[:1])),
+            ["--propose", "never"])
+
+
+@case("no markers on a sphere: not a humanoid", 2, "not a standing humanoid")
+def _(path):
+    import trimesh
+
+    ball = trimesh.creation.icosphere(subdivisions=3, radius=0.5)
+    faces = np.asarray(ball.faces)
+    return _write(path, np.asarray(ball.vertices), np.full(len(faces), 3), faces.ravel(), None)
+
+
+@case("a marker name kinskel does not know, with proposals", 2, "is not one of the joints")
+def _(path):
+    points, counts, indices, markers = _humanoid()
+    return _write(path, points, counts, indices, Markers(("knee_thing",), markers.positions[:1]))
 
 
 @case("marker names that are not identifiers", 0)
@@ -222,7 +244,8 @@ def _(path):
     points, counts, indices, markers = _humanoid()
     keep = [i for i, n in enumerate(markers.names) if n[-5:] in ("UpLeg", "ftLeg", "htLeg")]
     return _write(path, points, counts, indices,
-                  Markers(tuple(markers.names[i] for i in keep), markers.positions[keep]))
+                  Markers(tuple(markers.names[i] for i in keep), markers.positions[keep])), \
+        ["--propose", "never"]
 
 
 @case("a marker far from the surface", 0, "away from the surface")

@@ -49,7 +49,9 @@ def test_import_then_rig_a_real_obj(tmp_path):
     (["rig", "{asset}", "-o", "out.txt"], "output must end in"),
     (["rig", "{asset}", "-o", "out.usda", "--mesh", "/Nope"], "</Nope> is not a Mesh prim"),
     (["rig", "{asset}", "-o", "out.usda", "--markers", "{bad_json}"], "not JSON"),
-    (["rig", "{asset}", "-o", "out.usda", "--markers", "{one_marker}"], "needs at least 2"),
+    (["rig", "{asset}", "-o", "out.usda", "--markers", "{one_marker}", "--propose", "never"],
+     "needs at least 2"),
+    (["rig", "{asset}", "-o", "out.usda", "--front", "sideways"], "an axis must be X, Y or Z"),
     (["rig", "{not_usd}", "-o", "out.usda"], "not a USD file"),
     (["import", "{not_usd}", "-o", "out.usda"], "unknown mesh format"),
 ])

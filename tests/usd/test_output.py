@@ -44,11 +44,15 @@ def test_errors_name_the_users_file_never_an_anonymous_layer(tmp_path, capsys):
     cube.CreateFaceVertexCountsAttr([3, 3, 3, 3])
     cube.CreateFaceVertexIndicesAttr([0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3])
     stage.Save()
-    for extra in ([], ["--layer"]):
+    for extra, message in ((["--propose", "never"], "0 joint marker(s) found"),
+                           (["--propose", "never", "--layer"], "0 joint marker(s) found"),
+                           ([], "cannot propose markers, not a standing humanoid"),
+                           (["--layer"], "cannot propose markers, not a standing humanoid")):
         code = main(["rig", str(tmp_path / "no markers.usda"), "-o", str(tmp_path / "out.usda"), *extra])
         error = capsys.readouterr().err
         assert code == 2
-        assert f"{tmp_path / 'no markers.usda'}: 0 joint marker(s) found" in error, error
+        assert error.startswith(f"kinskel: error: {tmp_path / 'no markers.usda'}: "), error
+        assert message in error, error
         assert "anon:" not in error
 
 

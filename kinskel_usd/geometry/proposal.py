@@ -1,0 +1,320 @@
+"""Joints of a standing humanoid proposed from its shape alone: no clicks, no trained model.
+
+From the extremities and medial limb paths (:mod:`~kinskel_usd.geometry.limbs`):
+
+- **ankle**: where a leg's path, coming back from the toes, turns upright;
+- **hip**: where it leaves the upright thigh and turns in towards the pelvis, taken on
+  the thigh's own line (the path itself cuts the corner);
+- **knee**: on the leg between ankle and hip, at the share of the leg that thigh and shin
+  have in human proportions (straight legs show no bend to find);
+- **shoulder**: where an arm's path, coming from the hand, first thickens to trunk
+  clearance; **elbow** and **wrist** at their human shares of the hand-to-shoulder length;
+- **neck**: the narrowest cross-section between the crown and the trunk; the head joint
+  (the skull's base) just above it, the neck joint (its root) just below;
+- **pelvis and spine**: between the hips and the neck, on the midline.
+
+The shares are human proportions (Drillis and Contini's segment lengths, checked on the
+MakeHuman bodies); they hold for any size, and the landmarks they are taken between come
+from the body, so long or short limbs keep their own lengths. Joints the caller already
+knows (markers a person clicked) replace the proposal and the shares are taken from them.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..errors import NotHumanoidError
+from ..roles import CENTRE, LEFT, RIGHT, JointRoles
+from .body_volume import BodyVolume
+from .limbs import find_extremities, limb_path
+
+#: (role, side) of each proposed joint, in this order.
+PROPOSED = ((("pelvis", CENTRE), ("spine", CENTRE), ("spine", CENTRE), ("neck", CENTRE),
+             ("head", CENTRE))
+            + tuple((role, side) for side in (LEFT, RIGHT)
+                    for role in ("upper_arm", "forearm", "hand", "thigh", "shin", "foot", "toe")))
+#: A leg's path is upright where its direction is within acos(0.85) = 32 degrees of up, and
+#: has turned in at the hip where that falls below 0.75 (41 degrees).
+UPRIGHT, TURNED_IN = 0.85, 0.75
+#: The hips lie this share of the height below the point where the legs' paths meet
+#: (the pelvis); legs shorter than this share of the height do not stand.
+HIP_DROP = 0.03
+#: A leg's path that turns in this share of the height below that is a thigh entering a
+#: small pelvis (a robot's); the hips are where it turns.
+SEPARATE_THIGHS = 0.05
+MIN_LEG = 0.25
+#: The shin's line is fitted over this share of the height above the ankle.
+SHIN_FIT = 0.15
+#: The knee's share of the way from the ankle up to the hip.
+KNEE_SHARE = 0.49
+#: The ball of the foot's share of the way from the toe tip back to the ankle.
+TOE_SHARE = 0.35
+#: The arm's path reaches the shoulder where its clearance first exceeds this many times
+#: the forearm's, measured between these shares of the body's height from the hand's tip.
+SHOULDER_THICKENING = 1.45
+FOREARM_SPAN = (0.12, 0.22)
+#: The shoulder is on the upper arm's line, drawn from the elbow through the path at this
+#: share (the path itself bends down into the trunk before the shoulder joint).
+UPPER_ARM_LINE = 0.85
+#: Elbow and wrist shares of the way from the hand's tip to the shoulder.
+ELBOW_SHARE, WRIST_SHARE = 0.62, 0.28
+#: The head and neck lie within this span of the path from the crown (shares of the
+#: height), above where the body's width doubles (the shoulders); the head and neck joints
+#: sit around the neck's narrowest point (shares of its distance from the crown).
+HEAD_SPAN = (0.02, 0.45)
+SHOULDER_WIDENING = 2.0
+HEAD_SHARE, NECK_SHARE = 0.75, 1.15
+#: The pelvis joint this share of the height above the hips.
+PELVIS_RISE = 0.012
+#: Spine joints at these shares of the way from the pelvis to the neck.
+SPINE_SHARES = (0.37, 0.70)
+#: A proposal's confidence falls to 0 when it differs from its mirrored twin by this share
+#: of the height.
+ASYMMETRY_SCALE = 0.05
+
+
+@dataclass(frozen=True)
+class ProposedJoints:
+    """Joints proposed from the mesh.
+
+    Attributes
+    ----------
+    roles : JointRoles
+        One per :data:`PROPOSED` entry (two spine joints).
+    positions : (19, 3) float64 ndarray
+        Joint centres inside the body (the caller's known joints where given).
+    confidence : (19,) float64 ndarray
+        In [0, 1]: how well the joint agrees with its mirrored twin and how clear the
+        feature it comes from is; 1 for given joints.
+    up, front, left : (3,) float64 ndarray
+    """
+
+    roles: JointRoles
+    positions: np.ndarray
+    confidence: np.ndarray
+    up: np.ndarray
+    front: np.ndarray
+    left: np.ndarray
+
+
+def propose_joints(vertices, triangles, up, *, front=None, known=None):
+    """Propose the 19 joints of :data:`PROPOSED` inside a standing humanoid.
+
+    Parameters
+    ----------
+    vertices : (v, 3) float64 ndarray
+    triangles : (t, 3) int64 ndarray
+    up : (3,) float64 ndarray
+    front : (3,) float64 ndarray, optional
+        The direction the body faces; found from the toes when not given.
+    known : dict of int to (3,) ndarray, optional
+        Positions the caller knows, by index into :data:`PROPOSED`; they are kept and the
+        other joints are proposed around them.
+
+    Returns
+    -------
+    ProposedJoints
+
+    Raises
+    ------
+    NotHumanoidError
+        When the mesh is not a standing humanoid with a head, two arms and two legs.
+    """
+    up = np.asarray(up, dtype=np.float64)
+    up = up / np.linalg.norm(up)
+    known = {int(k): np.asarray(v, dtype=np.float64) for k, v in (known or {}).items()}
+    volume = BodyVolume(vertices, triangles, up)
+    sides = _known_sides(known)
+    ends = find_extremities(volume, up, front=front, sides=sides)
+    _, medial = volume.distances(ends.centre, medial=True)
+    height = volume.height
+    slot = {entry: k for k, entry in enumerate(PROPOSED) if entry[0] != "spine"}
+    positions = np.zeros((len(PROPOSED), 3))
+    feature = np.ones(len(PROPOSED))
+
+    def put(role, side, point, quality=1.0):
+        k = slot[(role, side)]
+        positions[k], feature[k] = known.get(k, point), (1.0 if k in known else quality)
+        return positions[k]
+
+    legs = {side: limb_path(volume, medial, ends.feet[side]) for side in (LEFT, RIGHT)}
+    ankles = {side: _ankle(legs[side], up, height) for side in (LEFT, RIGHT)}
+    hip_level = _hip_level(legs, ankles, up, height, volume.cell)
+    thighs = [known[slot[("thigh", side)]] @ up for side in (LEFT, RIGHT) if slot[("thigh", side)] in known]
+    hip_level = float(np.mean(thighs)) if thighs else hip_level
+    for side in (LEFT, RIGHT):
+        leg, (ankle_i, ankle, quality) = legs[side], ankles[side]
+        if hip_level - leg.points[ankle_i] @ up < MIN_LEG * height:
+            raise NotHumanoidError(f"found legs only {(hip_level - leg.points[ankle_i] @ up) / height:.0%} "
+                                   "of the height tall: the legs do not stand (a sitting pose?)", "leg")
+        ankle = put("foot", side, ankle, quality)
+        hip, quality = _hip(leg, up, ankle_i, hip_level)
+        hip = put("thigh", side, hip, quality)
+        put("toe", side, leg.at(TOE_SHARE * leg.arc[ankle_i]))
+        put("shin", side, leg.at(leg.arc[leg.nearest(ankle + KNEE_SHARE * (hip - ankle))]))
+        arm = limb_path(volume, medial, ends.hands[side])
+        shoulder_s, quality = _shoulder(arm, height)
+        if slot[("upper_arm", side)] in known:
+            shoulder_s = arm.arc[arm.nearest(known[slot[("upper_arm", side)]])]
+        elbow = arm.at(ELBOW_SHARE * shoulder_s)
+        along = arm.at(UPPER_ARM_LINE * shoulder_s) - elbow
+        along /= max(np.linalg.norm(along), 1e-12)
+        put("upper_arm", side, elbow + along * (1.0 - ELBOW_SHARE) * shoulder_s, quality)
+        put("forearm", side, elbow)
+        put("hand", side, arm.at(WRIST_SHARE * shoulder_s))
+    crown = limb_path(volume, medial, ends.head)
+    neck_s, quality = _neck(volume, crown, height, ends)
+    put("head", CENTRE, crown.at(HEAD_SHARE * neck_s), quality)
+    neck = put("neck", CENTRE, crown.at(NECK_SHARE * neck_s), quality)
+    hips = 0.5 * (positions[slot[("thigh", LEFT)]] + positions[slot[("thigh", RIGHT)]])
+    pelvis = put("pelvis", CENTRE, hips + PELVIS_RISE * height * up)
+    for k, share in zip((1, 2), SPINE_SHARES):
+        positions[k] = known.get(k, pelvis + share * (neck - pelvis))
+    middle = 0.5 * (positions[slot[("thigh", LEFT)]] + positions[slot[("thigh", RIGHT)]])
+    for k, (role, side) in enumerate(PROPOSED):
+        if side == CENTRE and k not in known:  # on the midline between the hips
+            positions[k] -= ((positions[k] - middle) @ ends.left) * ends.left
+    confidence = _confidence(positions, feature, known, ends, height)
+    roles = JointRoles(tuple(r for r, _ in PROPOSED), [s for _, s in PROPOSED])
+    return ProposedJoints(roles, positions, confidence, up, ends.front, ends.left)
+
+
+def _known_sides(known):
+    """A (left, right) pair of known points of one role, if the caller gave one."""
+    for k, (role, side) in enumerate(PROPOSED):
+        if side == LEFT and k in known:
+            twin = PROPOSED.index((role, RIGHT))
+            if twin in known:
+                return known[k], known[twin]
+    return None
+
+
+def _ankle(leg, up, height):
+    """``(index, point, quality)`` of the ankle.
+
+    The smoothed path turns upright above the joint (it rounds the corner), and the
+    corner where the foot's line meets the shin's lies below it (the foot's line runs
+    low, nearer the sole than the instep); the ankle is halfway between the two. Quality
+    is how sharp the corner is."""
+    upright = leg.tangents @ up > UPRIGHT
+    if not upright.any():
+        raise NotHumanoidError("found no upright leg: the legs do not stand (a sitting or "
+                               "lying pose?)", "leg")
+    ankle_i = int(np.argmax(upright))
+    turn = leg.arc[ankle_i]
+    shin = _line(leg.points[(leg.arc >= turn) & (leg.arc <= turn + SHIN_FIT * height)])
+    foot = _line(leg.points[(leg.arc >= 0.1 * turn) & (leg.arc <= 0.6 * turn)])
+    if shin is None or foot is None or abs(shin[1] @ foot[1]) > 0.9:
+        return ankle_i, leg.points[ankle_i], 0.5
+    corner = _closest_between(shin, foot)
+    return ankle_i, 0.5 * (corner + leg.points[ankle_i]), float(np.clip(1.0 - abs(shin[1] @ foot[1]), 0.0, 1.0))
+
+
+def _line(points):
+    """``(centre, unit direction)`` of the points' best-fitting line, or None."""
+    if len(points) < 3:
+        return None
+    centre = points.mean(axis=0)
+    return centre, np.linalg.svd(points - centre, full_matrices=False)[2][0]
+
+
+def _closest_between(a, b):
+    """The middle of the shortest segment between two (non-parallel) lines."""
+    (p, u), (q, v) = a, b
+    w = p - q
+    uv = u @ v
+    s = (uv * (v @ w) - (u @ w)) / (1.0 - uv * uv)
+    t = ((v @ w) - uv * (u @ w)) / (1.0 - uv * uv)
+    return 0.5 * ((p + s * u) + (q + t * v))
+
+
+def _hip_level(legs, ankles, up, height, cell):
+    """How high the hips are: a little below where the two legs' paths meet (the pelvis),
+    or lower where a leg's path turns in from upright before that."""
+    left, right = legs[LEFT], legs[RIGHT]
+    gaps = cKDTree(right.points).query(left.points)[0]
+    close = gaps < 1.5 * cell
+    meet = left.points[int(np.argmax(close))] if close.any() else left.points[-1]
+    level = meet @ up - HIP_DROP * height
+    turns = []
+    for side, leg in legs.items():
+        start = ankles[side][0]
+        rise = (leg.points - leg.points[start]) @ up
+        turned = (np.arange(len(rise)) > start) & (rise > MIN_LEG * height) & (leg.tangents @ up < TURNED_IN)
+        if turned.any():
+            turns.append(float(leg.points[int(np.argmax(turned))] @ up))
+    if turns and min(turns) < level - SEPARATE_THIGHS * height:
+        return min(turns)  # thighs that rise apart well above where they turn in
+    return level
+
+
+def _hip(leg, up, ankle_i, hip_level):
+    """``(hip, quality)``: the thigh's line (through the knee region and three quarters of
+    the way up) where it reaches the hips' level; the path itself cuts the corner to the
+    pelvis. Quality is how upright the thigh is."""
+    rise = hip_level - leg.points[ankle_i] @ up
+    knee = _at_rise(leg, up, ankle_i, KNEE_SHARE * rise)
+    upper = _at_rise(leg, up, ankle_i, (KNEE_SHARE + 0.75 * (1 - KNEE_SHARE)) * rise)
+    axis = upper - knee
+    climb = axis @ up
+    if climb <= 0:
+        return upper, 0.0
+    upright = float(np.clip(climb / np.linalg.norm(axis), 0.0, 1.0))
+    return knee + axis * ((hip_level - knee @ up) / climb), upright
+
+
+def _at_rise(leg, up, start, rise):
+    """The point of the path above index ``start`` that is ``rise`` higher."""
+    heights = (leg.points[start:] - leg.points[start]) @ up
+    k = int(np.argmax(heights >= rise)) if (heights >= rise).any() else len(heights) - 1
+    return leg.points[start + k]
+
+
+def _shoulder(arm, height):
+    """``(arc length, quality)`` of the shoulder on an arm's path from the hand."""
+    span = (arm.arc >= FOREARM_SPAN[0] * height) & (arm.arc <= FOREARM_SPAN[1] * height)
+    forearm = float(np.median(arm.clearance[span])) if span.any() else float(np.median(arm.clearance))
+    thick = (arm.arc > FOREARM_SPAN[1] * height) & (arm.clearance >= SHOULDER_THICKENING * forearm)
+    if not thick.any():
+        return float(arm.arc[-1]), 0.3
+    return float(arm.arc[int(np.argmax(thick))]), 1.0
+
+
+def _neck(volume, crown, height, axes):
+    """``(arc length from the crown, quality)`` of the neck.
+
+    Going down from the crown, the body's width (along ``left``) doubles at the shoulders;
+    above them, the neck is the narrowest section (width times depth) below the head's
+    widest. Quality is how much narrower than the head the neck is.
+    """
+    along = np.flatnonzero((crown.arc >= HEAD_SPAN[0] * height) & (crown.arc <= HEAD_SPAN[1] * height))
+    if len(along) < 3:
+        return float(crown.arc[-1]), 0.0
+    width = np.array([volume.chord(crown.points[k], axes.left) for k in along])
+    depth = np.array([volume.chord(crown.points[k], axes.front) for k in along])
+    shoulders = np.flatnonzero(width > SHOULDER_WIDENING * np.minimum.accumulate(width))
+    end = int(shoulders[0]) if len(shoulders) else len(along)
+    section = np.sqrt(width[:end] * depth[:end])
+    if end < 3:
+        return float(crown.arc[along[0]]), 0.0
+    widest = int(np.argmax(section))
+    narrowest = widest + int(np.argmin(section[widest:]))
+    quality = float(np.clip(5.0 * (1.0 - section[narrowest] / section[widest]), 0.0, 1.0))
+    return float(crown.arc[along[narrowest]]), quality
+
+
+def _confidence(positions, feature, known, ends, height):
+    """Feature quality times agreement with the mirrored twin across the midline."""
+    mid = 0.5 * (positions[PROPOSED.index(("thigh", LEFT))] + positions[PROPOSED.index(("thigh", RIGHT))])
+    mirrored = positions - 2.0 * np.outer((positions - mid) @ ends.left, ends.left)
+    confidence = feature.copy()
+    for k, (role, side) in enumerate(PROPOSED):
+        if side != CENTRE:
+            twin = PROPOSED.index((role, -side))
+            asymmetry = np.linalg.norm(positions[k] - mirrored[twin]) / height
+            confidence[k] *= float(np.clip(1.0 - asymmetry / ASYMMETRY_SCALE, 0.0, 1.0))
+    for k in known:
+        confidence[k] = 1.0
+    return confidence

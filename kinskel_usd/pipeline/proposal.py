@@ -1,0 +1,139 @@
+"""The ``markers`` stage: a person's markers, completed by markers proposed from the mesh.
+
+The proposal (:func:`~kinskel_usd.geometry.proposal.propose_joints`) places the 19 joints
+of :data:`PROPOSED_NAMES` inside the body; each is then marked the way a person would
+click it, on the first surface seen from in front of the body. A marker the person gave
+is never replaced, and the joints proposed around it are taken from it (the knee between
+a given hip and ankle, the elbow on the way to a given shoulder).
+"""
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from .. import naming
+from ..errors import BadInputError, NotHumanoidError
+from ..geometry.clicking import markers_seen_from
+from ..geometry.proposal import PROPOSED, propose_joints
+from ..model import AUTO, Markers
+
+#: The proposed joints' names (CMU / MakeHuman), in :data:`~kinskel_usd.geometry.proposal.PROPOSED` order.
+PROPOSED_NAMES = ("Hips", "Spine", "Spine1", "Neck", "Head") + tuple(
+    side + part for side in ("Left", "Right")
+    for part in ("Arm", "ForeArm", "Hand", "UpLeg", "Leg", "Foot", "ToeBase"))
+#: With ``propose="auto"``, proposals fill in when fewer markers than this are given (a
+#: trunk and four limbs take at least this many).
+FULL_SET = 9
+#: Proposals less sure than this are named in a warning.
+LOW_CONFIDENCE = 0.5
+#: Fewest markers that make a skeleton (one bone).
+MIN_MARKERS = 2
+
+
+def complete_markers(mesh, surface, given, up, *, options):
+    """The given markers, and proposals for the standard joints they leave out.
+
+    Parameters
+    ----------
+    mesh : PolygonMesh
+        For its name in messages.
+    surface : Surface
+        The intake's clean surface (normalised units).
+    given : Markers
+        The person's markers, in the input's units (possibly none).
+    up : (3,) float64 ndarray
+
+    Returns
+    -------
+    Markers
+        Given markers first, then proposals (``sources`` ``"auto"``), input units.
+
+    Raises
+    ------
+    BadInputError
+        Too few markers and no proposal asked for; given markers whose names say nothing
+        kinskel knows, with proposals to make around them.
+    NotHumanoidError
+        (a BadInputError) The mesh is not a standing humanoid, saying what was not found.
+    """
+    wanted = options.propose == "missing" or (options.propose == "auto" and len(given) < FULL_SET)
+    if not wanted:
+        if len(given) < MIN_MARKERS:
+            raise BadInputError(f"{mesh.name}: {len(given)} joint marker(s); a skeleton needs at "
+                                f"least {MIN_MARKERS} (add marker prims, pass --markers FILE.json, "
+                                "or let kinskel propose them)")
+        return given
+    known = _known_slots(mesh, given, up)
+    missing = [k for k in range(len(PROPOSED)) if k not in known]
+    if not missing:
+        return given
+    try:
+        proposal = propose_joints(surface.vertices, surface.triangles, up,
+                                  front=options.front,
+                                  known={k: surface.to_normalised(given.positions[j])
+                                         for k, j in known.items()})
+    except NotHumanoidError as error:
+        raise NotHumanoidError(_refusal(mesh, error, given)) from None
+    joints = {PROPOSED_NAMES[k]: proposal.positions[k] for k in missing}
+    try:
+        clicked = markers_seen_from(proposal.front, surface.vertices, surface.triangles, joints)
+    except ValueError as error:
+        raise NotHumanoidError(f"{mesh.name}: a proposed joint has no surface in front of it "
+                               f"({error})") from None
+    names = [PROPOSED_NAMES[k] for k in missing]
+    confidence = proposal.confidence[missing]
+    unsure = [f"{n} ({c:.2f})" for n, c in zip(names, confidence) if c < LOW_CONFIDENCE]
+    if unsure:
+        warnings.warn(f"{mesh.name}: proposed markers with low confidence: {', '.join(unsure)}; "
+                      "check them (or click them and pass --markers)")
+    positions = surface.to_input_units(np.array([clicked[n] for n in names]))
+    return Markers(given.names + tuple(names), np.vstack([given.positions, positions]),
+                   given.sources + (AUTO,) * len(names),
+                   np.concatenate([given.confidence, confidence]))
+
+
+def marker_roles(markers, *, options):
+    """What the markers' names say: roles and sides, read once."""
+    return naming.joint_roles(markers.names)
+
+
+def _known_slots(mesh, given, up):
+    """``{proposal index: given marker index}`` for the given markers; each must stand for
+    one of the proposed joints (by name, or by role and side)."""
+    roles = naming.joint_roles(given.names)
+    slots = {}
+    spines = []
+    for j, name in enumerate(given.names):
+        if name in PROPOSED_NAMES:
+            slots[PROPOSED_NAMES.index(name)] = j
+            continue
+        entry = (roles.roles[j], int(roles.sides[j]))
+        if entry[0] == "spine":
+            spines.append(j)
+        elif entry in PROPOSED and PROPOSED.index(entry) not in slots:
+            slots[PROPOSED.index(entry)] = j
+        else:
+            raise BadInputError(
+                f"{mesh.name}: marker {name!r} is not one of the joints kinskel proposes "
+                f"({', '.join(PROPOSED_NAMES)}); name it as one of them, or give every marker "
+                "and pass --propose never")
+    free = [k for k in (1, 2) if k not in slots]
+    for k, j in zip(free, sorted(spines, key=lambda j: given.positions[j] @ up)):
+        slots[k] = j
+    if len(spines) > len(free):
+        raise BadInputError(f"{mesh.name}: more spine markers than the 2 kinskel proposes")
+    return slots
+
+
+#: What to click when a part of the body is not found.
+_CLICK = {"arm": "LeftArm, LeftForeArm, LeftHand (or the Right ones)",
+          "leg": "LeftUpLeg, LeftLeg, LeftFoot (or the Right ones)",
+          "head": "Neck, Head"}
+
+
+def _refusal(mesh, error, given):
+    """The one-line reason a proposal failed, and how to go on."""
+    what = _CLICK.get(error.part) or ", ".join(n for n in PROPOSED_NAMES[:6] if n not in given.names)
+    return (f"{mesh.name}: cannot propose markers, not a standing humanoid: {error}; click "
+            f"{what} … and pass --markers FILE.json")
