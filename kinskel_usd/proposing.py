@@ -11,7 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .model import USER, Markers, PolygonMesh
+from .errors import NotHumanoidError
+from .model import Markers, PolygonMesh
 from .options import RigOptions
 from .pipeline.rig import RIG_STAGES
 from .pipeline.runner import recorded_warnings, run_stages
@@ -50,10 +51,23 @@ def propose_markers(stage_or_mesh, *, markers=None, mesh=None, up=None, front=No
         Among them :class:`~kinskel_usd.geometry.limbs.NotHumanoidError`, saying what was not
         found when the mesh is not a standing humanoid.
     """
-    polygons, given, up, _ = _inputs(stage_or_mesh, markers, mesh, up)
+    polygons, given, up, stage = _inputs(stage_or_mesh, markers, mesh, up)
+    return _proposed(polygons, given, up, front, stage)
+
+
+def _proposed(polygons, given, up, front, stage=None):
+    """The rig's intake and markers stages: ``given`` first, then the proposals. Refusals
+    name the stage's file."""
     options = RigOptions(propose="missing", front=None if front is None else tuple(front))
-    run = run_stages(PROPOSAL_STAGES, {"mesh": polygons, "given": given, "up": up},
-                     options=options)
+    try:
+        run = run_stages(PROPOSAL_STAGES, {"mesh": polygons, "given": given, "up": up},
+                         options=options)
+    except NotHumanoidError as error:
+        if stage is None:
+            raise
+        from .usd.read import stage_name
+
+        raise NotHumanoidError(f"{stage_name(stage)}: {error}", error.part) from None
     return run["markers"]
 
 
@@ -79,8 +93,10 @@ def propose_markers_file(input_path, output_path, *, markers=None, mesh=None, up
     check_output_path(output_path, inputs=[input_path], overwrite=overwrite)
     stage = stage_to_write(input_path, output_path, layer)
     with recorded_warnings() as caught:
-        found = propose_markers(stage, markers=markers, mesh=mesh, up=up, front=front)
-        new = [j for j, source in enumerate(found.sources) if source != USER or markers is not None]
+        polygons, given, up, _ = _inputs(stage, markers, mesh, up)
+        found = _proposed(polygons, given, up, front, stage)
+        # the stage's own marker prims stay as they are; a file's markers become prims
+        new = list(range(0 if markers is not None else len(given), len(found)))
         body, _ = choose_mesh(stage, mesh)
         default = stage.GetDefaultPrim()
         root = default.GetPath() if default else body.GetPath().GetPrefixes()[0]

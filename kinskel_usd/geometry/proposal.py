@@ -41,6 +41,9 @@ UPRIGHT, TURNED_IN = 0.85, 0.75
 #: The hips lie this share of the height below the point where the legs' paths meet
 #: (the pelvis); legs shorter than this share of the height do not stand.
 HIP_DROP = 0.03
+#: Ankles farther than this share of the height in front of (or behind) the neck do not
+#: stand under the body.
+SITTING = 0.15
 #: A leg's path that turns in this share of the height below that is a thigh entering a
 #: small pelvis (a robot's); the hips are where it turns.
 SEPARATE_THIGHS = 0.05
@@ -58,6 +61,12 @@ FOREARM_SPAN = (0.12, 0.22)
 #: The shoulder is on the upper arm's line, drawn from the elbow through the path at this
 #: share (the path itself bends down into the trunk before the shoulder joint).
 UPPER_ARM_LINE = 0.85
+#: Reaches of the two arms closer than this share are one reach, the longer (a rest pose
+#: is near symmetric).
+SYMMETRIC_REACH = 0.3
+#: An arm whose path joins the trunk more than this share of the height below the neck
+#: joint is held against the body.
+AGAINST_THE_BODY = 0.15
 #: Elbow and wrist shares of the way from the hand's tip to the shoulder.
 ELBOW_SHARE, WRIST_SHARE = 0.62, 0.28
 #: The head and neck lie within this span of the path from the crown (shares of the
@@ -139,6 +148,10 @@ def propose_joints(vertices, triangles, up, *, front=None, known=None):
         positions[k], feature[k] = known.get(k, point), (1.0 if k in known else quality)
         return positions[k]
 
+    crown = limb_path(volume, medial, ends.head)
+    neck_s, quality = _neck(volume, crown, height, ends)
+    put("head", CENTRE, crown.at(HEAD_SHARE * neck_s), quality)
+    neck = put("neck", CENTRE, crown.at(NECK_SHARE * neck_s), quality)
     legs = {side: limb_path(volume, medial, ends.feet[side]) for side in (LEFT, RIGHT)}
     ankles = {side: _ankle(legs[side], up, height) for side in (LEFT, RIGHT)}
     hip_level = _hip_level(legs, ankles, up, height, volume.cell)
@@ -146,28 +159,26 @@ def propose_joints(vertices, triangles, up, *, front=None, known=None):
     hip_level = float(np.mean(thighs)) if thighs else hip_level
     for side in (LEFT, RIGHT):
         leg, (ankle_i, ankle, quality) = legs[side], ankles[side]
-        if hip_level - leg.points[ankle_i] @ up < MIN_LEG * height:
-            raise NotHumanoidError(f"found legs only {(hip_level - leg.points[ankle_i] @ up) / height:.0%} "
-                                   "of the height tall: the legs do not stand (a sitting pose?)", "leg")
+        _check_standing(leg.points[ankle_i], neck, hip_level, ends, height)
         ankle = put("foot", side, ankle, quality)
         hip, quality = _hip(leg, up, ankle_i, hip_level)
         hip = put("thigh", side, hip, quality)
         put("toe", side, leg.at(TOE_SHARE * leg.arc[ankle_i]))
         put("shin", side, leg.at(leg.arc[leg.nearest(ankle + KNEE_SHARE * (hip - ankle))]))
-        arm = limb_path(volume, medial, ends.hands[side])
-        shoulder_s, quality = _shoulder(arm, height)
-        if slot[("upper_arm", side)] in known:
-            shoulder_s = arm.arc[arm.nearest(known[slot[("upper_arm", side)]])]
-        elbow = arm.at(ELBOW_SHARE * shoulder_s)
-        along = arm.at(UPPER_ARM_LINE * shoulder_s) - elbow
-        along /= max(np.linalg.norm(along), 1e-12)
-        put("upper_arm", side, elbow + along * (1.0 - ELBOW_SHARE) * shoulder_s, quality)
-        put("forearm", side, elbow)
-        put("hand", side, arm.at(WRIST_SHARE * shoulder_s))
-    crown = limb_path(volume, medial, ends.head)
-    neck_s, quality = _neck(volume, crown, height, ends)
-    put("head", CENTRE, crown.at(HEAD_SHARE * neck_s), quality)
-    neck = put("neck", CENTRE, crown.at(NECK_SHARE * neck_s), quality)
+    arms = {side: limb_path(volume, medial, ends.hands[side]) for side in (LEFT, RIGHT)}
+    reaches = {side: _reach(arms[side], height, known.get(slot[("upper_arm", side)]))
+               for side in (LEFT, RIGHT)}
+    for side in (LEFT, RIGHT):
+        reach, quality = reaches[side]
+        twin = reaches[-side][0]
+        if abs(twin - reach) < SYMMETRIC_REACH * max(twin, reach) and slot[("upper_arm", side)] not in known:
+            reach = max(reach, twin)  # an armpit closed on one side only shortens that arm
+        shoulder, elbow, wrist = _arm(arms[side], reach, known.get(slot[("upper_arm", side)]))
+        if arms[side].at(reach) @ up < neck @ up - AGAINST_THE_BODY * height:
+            quality = 0.2  # the arm joins the trunk low: held against the body, not found
+        put("upper_arm", side, shoulder, quality)
+        put("forearm", side, elbow, quality)
+        put("hand", side, wrist)
     hips = 0.5 * (positions[slot[("thigh", LEFT)]] + positions[slot[("thigh", RIGHT)]])
     pelvis = put("pelvis", CENTRE, hips + PELVIS_RISE * height * up)
     for k, share in zip((1, 2), SPINE_SHARES):
@@ -272,14 +283,40 @@ def _at_rise(leg, up, start, rise):
     return leg.points[start + k]
 
 
-def _shoulder(arm, height):
-    """``(arc length, quality)`` of the shoulder on an arm's path from the hand."""
+def _reach(arm, height, shoulder=None):
+    """``(arc length, quality)`` from the hand's tip to the shoulder: where the arm's path
+    first thickens to trunk clearance (or nearest a given shoulder)."""
+    if shoulder is not None:
+        return float(arm.arc[arm.nearest(shoulder)]), 1.0
     span = (arm.arc >= FOREARM_SPAN[0] * height) & (arm.arc <= FOREARM_SPAN[1] * height)
-    forearm = float(np.median(arm.clearance[span])) if span.any() else float(np.median(arm.clearance))
+    forearm = float(np.median(arm.clearance[span] if span.any() else arm.clearance))
     thick = (arm.arc > FOREARM_SPAN[1] * height) & (arm.clearance >= SHOULDER_THICKENING * forearm)
-    if not thick.any():
-        return float(arm.arc[-1]), 0.3
-    return float(arm.arc[int(np.argmax(thick))]), 1.0
+    return (float(arm.arc[int(np.argmax(thick))]), 1.0) if thick.any() else (float(arm.arc[-1]), 0.3)
+
+
+def _arm(arm, reach, shoulder=None):
+    """``(shoulder, elbow, wrist)`` on an arm's path: the elbow and wrist at their human
+    shares of the reach, the shoulder on the upper arm's line from the elbow (the path bends
+    down into the trunk before the joint)."""
+    elbow = arm.at(ELBOW_SHARE * reach)
+    along = arm.at(UPPER_ARM_LINE * reach) - elbow
+    along /= max(np.linalg.norm(along), 1e-12)
+    if shoulder is None:
+        shoulder = elbow + along * (1.0 - ELBOW_SHARE) * reach
+    return shoulder, elbow, arm.at(WRIST_SHARE * reach)
+
+
+def _check_standing(ankle, neck, hip_level, ends, height):
+    """Refuse legs that do not stand: too short under the hips, or feet far in front of or
+    behind the neck (a sitting or kneeling pose)."""
+    rise = hip_level - ankle @ ends.up
+    if rise < MIN_LEG * height:
+        raise NotHumanoidError(f"found legs only {rise / height:.0%} of the height tall: the "
+                               "legs do not stand (a sitting pose?)", "leg")
+    ahead = abs((ankle - neck) @ ends.front)
+    if ahead > SITTING * height:
+        raise NotHumanoidError(f"found the feet {ahead / height:.0%} of the height in front of "
+                               "or behind the neck: the legs do not stand (a sitting pose?)", "leg")
 
 
 def _neck(volume, crown, height, axes):

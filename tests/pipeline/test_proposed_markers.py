@@ -1,0 +1,130 @@
+"""The rig from markers proposed from the mesh alone, on every body with ground truth.
+
+Figures are % of the body's height against the body's own rig; limbs are shoulders to
+toes. The bounds are what the proposal measures (benchmarks/bench_propose.py) with a small
+margin, so a change that makes any body worse fails; the issue's goals that are not met
+yet are listed in the README.
+"""
+import warnings
+
+import numpy as np
+import pytest
+
+from kinskel_usd import naming
+from kinskel_usd.geometry.clicking import markers_seen_from
+from kinskel_usd.geometry.proposal import PROPOSED
+from kinskel_usd.model import Markers, PolygonMesh
+from kinskel_usd.pipeline.proposal import PROPOSED_NAMES
+from kinskel_usd.pipeline.rig import rig_mesh
+from kinskel_usd.sample import sample_humanoid
+from realdata import BODIES, CHARACTERS, CMU_PARENTS, LIMBS, TRUNK, body, character
+
+NONE = Markers((), np.zeros((0, 3)))
+#: body -> (limbs mean, limbs worst, trunk mean) measured, % of height
+MEASURED = {
+    "mh_base_neutral": (1.34, 2.17, 2.07), "mh_male_young_average": (1.80, 4.18, 2.83),
+    "mh_female_young_average": (0.98, 2.34, 1.56), "mh_female_young_athletic": (1.39, 2.02, 1.81),
+    "cesium_man": (1.74, 3.72, 3.78), "rigged_figure": (2.30, 4.02, 3.85),
+    "quaternius_male": (1.55, 3.30, 3.95), "generated": (1.64, 2.28, 2.29),
+}
+
+
+def _subject(name):
+    """``(mesh, truth)`` facing +Z with +Y up."""
+    if name == "generated":
+        mesh, _, truth = sample_humanoid()
+        return mesh, truth
+    if name in BODIES:
+        points, triangles, truth, front = body(name)
+        if front[0] > 0.5:  # Cesium Man faces +X: turn it to face +Z
+            turn = np.array([[0.0, 0, -1], [0, 1, 0], [1, 0, 0]])
+            points, truth = points @ turn.T, {k: turn @ v for k, v in truth.items()}
+    else:
+        points, triangles, truth = character(name)
+    return PolygonMesh(points, np.full(len(triangles), 3), triangles.ravel(), name=name), truth
+
+
+def _rig(mesh, truth, turn=np.eye(3), markers=NONE):
+    up = turn @ [0.0, 1.0, 0.0]
+    turned = PolygonMesh(mesh.points @ turn.T, mesh.face_counts, mesh.face_indices, mesh.name)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = rig_mesh(turned, Markers(markers.names, markers.positions @ turn.T), up=up)
+    height = np.ptp(mesh.points[:, 1])
+    placed = dict(zip(result.marker_names, result.skeleton.positions @ turn))
+    error = {n: 100 * np.linalg.norm(placed[n] - truth[n]) / height for n in placed if n in truth}
+    parents = {result.marker_names[j]: (result.marker_names[p] if p >= 0 else None)
+               for j, p in enumerate(result.skeleton.parents)}
+    return result, error, parents, [str(w.message) for w in caught]
+
+
+def _figures(error):
+    limbs = [e for n, e in error.items() if n in LIMBS]
+    return np.mean(limbs), max(limbs), np.mean([e for n, e in error.items() if n in TRUNK])
+
+
+def test_the_proposed_names_have_the_proposed_roles():
+    roles = naming.joint_roles(PROPOSED_NAMES)
+    assert list(zip(roles.roles, map(int, roles.sides))) == list(PROPOSED)
+
+
+@pytest.mark.parametrize("name", sorted(MEASURED))
+def test_every_body_rigged_from_proposed_markers_alone(name):
+    mesh, truth = _subject(name)
+    result, error, parents, _ = _rig(mesh, truth)
+    assert set(result.marker_names) == set(PROPOSED_NAMES)
+    assert {j["source"] for j in result.report.joints} == {"auto"}
+    assert parents == {n: CMU_PARENTS[n] for n in PROPOSED_NAMES}
+    mean, worst, trunk = _figures(error)
+    limit_mean, limit_worst, limit_trunk = MEASURED[name]
+    assert mean <= limit_mean + 0.3 and worst <= limit_worst + 0.6 and trunk <= limit_trunk + 0.5, \
+        {n: round(e, 2) for n, e in error.items()}
+
+
+def _turn(degrees, z_up=False):
+    a = np.radians(degrees)
+    turn = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
+    return (np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]], float) @ turn) if z_up else turn
+
+
+@pytest.mark.parametrize("name", ["mh_base_neutral", "quaternius_male"])
+@pytest.mark.parametrize("facing, z_up", [(90, False), (180, False), (270, False), (90, True)])
+def test_any_facing_and_a_z_up_stage_give_the_same_rig(name, facing, z_up):
+    mesh, truth = _subject(name)
+    _, error, parents, _ = _rig(mesh, truth, _turn(facing, z_up))
+    assert parents == {n: CMU_PARENTS[n] for n in PROPOSED_NAMES}
+    mean, worst, trunk = _figures(error)
+    limit_mean, limit_worst, limit_trunk = MEASURED[name]
+    assert mean <= limit_mean + 0.5 and worst <= limit_worst + 1.2 and trunk <= limit_trunk + 0.8
+
+
+def test_the_robot_gets_a_tree_and_a_warning_that_its_arms_are_not_found():
+    mesh, truth = _subject("robot_expressive")
+    result, _, parents, caught = _rig(mesh, truth)
+    assert parents == {n: CMU_PARENTS[n] for n in PROPOSED_NAMES}
+    unsure = [w for w in caught if "low confidence" in w]
+    assert len(unsure) == 1 and "LeftArm" in unsure[0] and "RightArm" in unsure[0], caught
+    confidence = {j["marker"]: j["confidence"] for j in result.report.joints}
+    assert confidence["LeftArm"] < 0.5 and confidence["LeftUpLeg"] > 0.5
+
+
+def test_knees_given_stay_where_the_user_put_them_and_the_rest_is_no_worse():
+    mesh, truth = _subject("mh_base_neutral")
+    triangles = mesh.face_indices.reshape(-1, 3)
+    knees = markers_seen_from(np.array([0.0, 0, 1]), mesh.points, triangles,
+                              {n: truth[n] for n in ("LeftLeg", "RightLeg")})
+    given = Markers(tuple(knees), np.array(list(knees.values())))
+    result, error, parents, _ = _rig(mesh, truth, markers=given)
+    _, alone, _, _ = _rig(mesh, truth)
+    sources = {j["marker"]: j["source"] for j in result.report.joints}
+    assert sources["LeftLeg"] == sources["RightLeg"] == "user"
+    assert sum(s == "auto" for s in sources.values()) == 17
+    clicked = markers_seen_from(np.array([0.0, 0, 1]), mesh.points, triangles,
+                                {n: truth[n] for n in PROPOSED_NAMES})
+    _, by_hand, _, _ = _rig(mesh, truth, markers=Markers(tuple(clicked),
+                                                          np.array(list(clicked.values()))))
+    for knee in ("LeftLeg", "RightLeg"):  # placed inside from the user's marker, as always
+        assert abs(error[knee] - by_hand[knee]) < 0.1, (error[knee], by_hand[knee])
+    for name in PROPOSED_NAMES:
+        if name not in knees:
+            assert error[name] <= alone[name] + 0.05, name
