@@ -43,7 +43,7 @@ UPRIGHT, TURNED_IN = 0.85, 0.75
 HIP_DROP = 0.03
 #: Ankles farther than this share of the height in front of (or behind) the neck do not
 #: stand under the body.
-SITTING = 0.15
+SITTING = 0.2
 #: A leg's path that turns in this share of the height below that is a thigh entering a
 #: small pelvis (a robot's); the hips are where it turns.
 SEPARATE_THIGHS = 0.05

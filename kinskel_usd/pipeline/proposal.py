@@ -74,7 +74,7 @@ def complete_markers(mesh, surface, given, up, *, options):
                                   known={k: surface.to_normalised(given.positions[j])
                                          for k, j in known.items()})
     except NotHumanoidError as error:
-        raise NotHumanoidError(_refusal(mesh, error, given)) from None
+        raise NotHumanoidError(_refusal(mesh, error, given), error.part) from None
     joints = {PROPOSED_NAMES[k]: proposal.positions[k] for k in missing}
     try:
         clicked = markers_seen_from(proposal.front, surface.vertices, surface.triangles, joints)
