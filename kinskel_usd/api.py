@@ -112,16 +112,14 @@ def rig_file(input_path, output_path, *, markers=None, mesh=None, report_path=No
     -------
     RigResult
     """
-    from .usd.output import check_output_path, point_sublayer, save_layer, stage_to_write
+    from .usd.output import output_stage, save_output
 
     started = time.perf_counter()
-    check_output_path(output_path, inputs=[input_path], overwrite=overwrite)
-    stage = stage_to_write(input_path, output_path, layer)
+    stage = output_stage(input_path, output_path, overwrite=overwrite, layer=layer)
     opened = time.perf_counter() - started
     result = rig(stage, markers=markers, mesh=mesh, options=options, progress=progress, up=up)
     started = time.perf_counter()
-    point_sublayer(stage, input_path, output_path, layer)
-    save_layer(stage.GetRootLayer(), output_path)
+    save_output(stage, input_path, output_path, layer)
     result.report["timings_s"]["open"] = round(opened, 4)
     result.report["timings_s"]["save"] = round(time.perf_counter() - started, 4)
     result.report["input"], result.report["output"] = str(input_path), str(output_path)
@@ -290,14 +288,13 @@ def retarget_file(rigged_path, motion_path, output_path, *, joint_map=None, fps=
     -------
     RetargetResult
     """
-    from .usd.output import check_output_path, point_sublayer, save_layer, stage_to_write
+    from .usd.output import output_stage, save_output
 
-    check_output_path(output_path, inputs=[rigged_path, motion_path], overwrite=overwrite)
-    stage = stage_to_write(rigged_path, output_path, layer)
+    stage = output_stage(rigged_path, output_path, inputs=[rigged_path, motion_path],
+                         overwrite=overwrite, layer=layer)
     result = retarget(stage, motion_path, joint_map=joint_map, fps=fps, in_place=in_place,
                       skeleton=skeleton, foot_fix=foot_fix, progress=progress)
-    point_sublayer(stage, rigged_path, output_path, layer)
-    save_layer(stage.GetRootLayer(), output_path)
+    save_output(stage, rigged_path, output_path, layer)
     result.report.update({"input": str(rigged_path), "motion": str(motion_path),
                           "output": str(output_path)})
     if report_path:
@@ -315,14 +312,14 @@ def animate_file(input_path, motion_path, output_path, *, markers=None, mesh=Non
     -------
     AnimateResult
     """
-    from .usd.output import check_output_path, save_layer, stage_to_write
+    from .usd.output import output_stage, save_output
 
-    check_output_path(output_path, inputs=[input_path, motion_path], overwrite=overwrite)
-    stage = stage_to_write(input_path, output_path)
+    stage = output_stage(input_path, output_path, inputs=[input_path, motion_path],
+                         overwrite=overwrite)
     rigged = rig(stage, markers=markers, mesh=mesh, options=options, progress=progress)
     moved = retarget(stage, motion_path, joint_map=joint_map, fps=fps, in_place=in_place,
                      foot_fix=foot_fix, skeleton=rigged.skeleton_path, progress=progress)
-    save_layer(stage.GetRootLayer(), output_path)
+    save_output(stage, input_path, output_path)
     report = {"rig": rigged.report, "retarget": moved.report, "input": str(input_path),
               "motion": str(motion_path), "output": str(output_path)}
     if report_path:

@@ -86,12 +86,11 @@ def propose_markers_file(input_path, output_path, *, markers=None, mesh=None, up
     """
     from .api import write_report
     from .usd.asset import define_markers
-    from .usd.output import check_output_path, point_sublayer, save_layer, stage_to_write
+    from .usd.output import output_stage, save_output
     from .usd.read import choose_mesh
 
     started = time.perf_counter()
-    check_output_path(output_path, inputs=[input_path], overwrite=overwrite)
-    stage = stage_to_write(input_path, output_path, layer)
+    stage = output_stage(input_path, output_path, overwrite=overwrite, layer=layer)
     with recorded_warnings() as caught:
         polygons, given, up, _ = _inputs(stage, markers, mesh, up)
         found = _proposed(polygons, given, up, front, stage)
@@ -104,8 +103,7 @@ def propose_markers_file(input_path, output_path, *, markers=None, mesh=None, up
                                             found.positions[new],
                                             tuple(found.sources[j] for j in new),
                                             found.confidence[new]))
-    point_sublayer(stage, input_path, output_path, layer)
-    save_layer(stage.GetRootLayer(), output_path)
+    save_output(stage, input_path, output_path, layer)
     report = {"input": str(input_path), "output": str(output_path),
               "markers": [{"name": n, "position": p.tolist(), "source": s,
                            "confidence": round(float(c), 3)}

@@ -116,6 +116,20 @@ def point_sublayer(stage, input_path, output_path, layer=False):
             Path(input_path).resolve(), Path(output_path).resolve().parent)
 
 
+def output_stage(input_path, output_path, *, inputs=None, overwrite=False, layer=False):
+    """The checked output path's stage to author on (see :func:`stage_to_write`); ``inputs``
+    (default the input) are the files the output must not replace."""
+    check_output_path(output_path, inputs=inputs or [input_path], overwrite=overwrite)
+    return stage_to_write(input_path, output_path, layer)
+
+
+def save_output(stage, input_path, output_path, layer=False):
+    """Write the stage's root layer to ``output_path`` atomically, a ``layer`` output's
+    sublayer path made relative to it."""
+    point_sublayer(stage, input_path, output_path, layer)
+    save_layer(stage.GetRootLayer(), output_path)
+
+
 def copy_as(input_path, output_path):
     """Write a USD file again in another format (``.usda`` -> ``.usdz``)."""
     from .read import open_stage
