@@ -217,7 +217,7 @@ def pose_file(input_path, output_path, turns, *, skeleton=None, time=1.0, overwr
 
 
 def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleton=None,
-             reference_frame=0, foot_fix=True, progress=None):
+             reference_frame=None, foot_fix=True, progress=None):
     """Retarget a BVH clip onto the skeleton of a rigged stage, as a SkelAnimation.
 
     Parameters
@@ -234,8 +234,8 @@ def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleto
         Keep the root over the origin.
     skeleton : str, optional
         Prim path of the Skeleton; default the only one.
-    reference_frame : int
-        The source frame holding the reference posture.
+    reference_frame : int, optional
+        The source frame holding the reference posture; default found from the clip.
     foot_fix : bool
         Pin feet in contact with the floor.
     progress : callable(done, total, message), optional

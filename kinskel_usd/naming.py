@@ -12,7 +12,7 @@ from . import roles
 
 LEFT, RIGHT, CENTRE = "left", "right", "centre"
 
-_PREFIXES = re.compile(r"^(mixamorig\d*[:_]?|bip0*1[ _]|j_bip_[clr]_|def[-_])", re.IGNORECASE)
+_PREFIXES = re.compile(r"^(.*:|mixamorig\d*_?|bip0*1[ _]|j_bip_[clr]_|def[-_])", re.IGNORECASE)
 _SIDE_WORD = {"left": LEFT, "right": RIGHT, "l": LEFT, "r": RIGHT, "lt": LEFT, "rt": RIGHT}
 
 #: role -> name stems (normalised, side removed) that mean it
@@ -22,7 +22,7 @@ _ROLE_STEMS = {
               "chest", "chest2", "upperchest", "lowerback", "abdomen", "abdomen2", "torso",
               "waist", "back"),
     "neck": ("neck", "neck1", "neck01", "neck02", "lowerneck", "upperneck"),
-    "head": ("head",),
+    "head": ("head", "face", "skull"),
     "clavicle": ("shoulder", "clavicle", "collar", "collarbone"),
     "upper_arm": ("arm", "upperarm", "humerus", "shldr", "uparm"),
     "forearm": ("forearm", "lowerarm", "loarm", "elbow", "radius", "forarm"),
@@ -37,7 +37,8 @@ _SIDE_CODE = {LEFT: roles.LEFT, RIGHT: roles.RIGHT, CENTRE: roles.CENTRE}
 
 
 def normalise(name):
-    """Lower-case, known rig prefixes stripped, separators folded to ``_``."""
+    """Lower-case, namespaces (``Beta:``) and known rig prefixes stripped, separators
+    folded to ``_``."""
     name = _PREFIXES.sub("", name.strip())
     name = re.sub(r"([a-z0-9])([A-Z])", r"\1_\2", name)
     return re.sub(r"[\s.\-:|/]+", "_", name).strip("_").lower()
@@ -83,12 +84,53 @@ def role(name):
     stem = rest.replace("_", "")
     if stem in ("hip", "hips") and which == CENTRE:
         return "pelvis"
-    for part, stems in _ROLE_STEMS.items():
-        if part == "pelvis" and which != CENTRE:
-            continue
-        if stem in stems:
-            return part
+    for candidate in (stem, stem.rstrip("0123456789")):  # Rigify's spine.001, neck.002
+        for part, stems in _ROLE_STEMS.items():
+            if part == "pelvis" and which != CENTRE:
+                continue
+            if candidate in stems:
+                return part
     return None
+
+
+#: Finger names -> which finger (index 0 = thumb).
+FINGERS = ("thumb", "index", "middle", "ring", "pinky")
+_FINGER_WORDS = {"thumb": 0, "index": 1, "middle": 2, "mid": 2, "ring": 3, "pinky": 4, "little": 4,
+                 "pinkie": 4}
+
+
+def finger(name):
+    """``(finger, segment)`` of a finger joint (``LeftHandIndex2``, ``index_02_l``,
+    ``f_index.02.L``, ``LThumb``): finger 0 (thumb) to 4 (little), segment 1 at the knuckle
+    (0 when the name has no number); None for other joints."""
+    _, rest = _split_side(name)
+    match = re.search(r"(thumb|index|middle|mid|ring|pinky|pinkie|little)_?(\d*)", rest)
+    if not match or not re.search(r"(hand|finger|thumb|^f_|^(thumb|index|middle|mid|ring|pinky|"
+                                  r"pinkie|little))", rest):
+        return None
+    return _FINGER_WORDS[match.group(1)], int(match.group(2)) if match.group(2) else 0
+
+
+def shared_prefix(names):
+    """A prefix every name starts with, ending in ``_`` (``Character1_``), that is the
+    character's and not part of the joints' names: without it more names say their role
+    and none says another. ``""`` when there is none."""
+    names = list(names)
+    if len(names) < 2:
+        return ""
+    head = names[0]
+    for other in names[1:]:
+        while not other.startswith(head):
+            head = head[:-1]
+    cut = head.rfind("_")
+    if cut <= 0:
+        return ""
+    prefix = head[:cut + 1]
+    before = [role(n) for n in names]
+    after = [role(n[len(prefix):]) for n in names]
+    changed = any(b is not None and a != b for a, b in zip(after, before))
+    gained = sum(a is not None for a in after) > sum(b is not None for b in before)
+    return prefix if gained and not changed else ""
 
 
 def joint_roles(names):

@@ -54,6 +54,10 @@ class Motion:
         Seconds per frame.
     warnings : tuple of str
         What was repaired while reading.
+    root_positions : str
+        ``"absolute"``: a root's position channels are where it is (its OFFSET ignored);
+        ``"offset"``: they add to its OFFSET (Rigify's exports).
+        :func:`~kinskel_usd.motion.source_clip.source_facts` decides it from the data.
     """
 
     names: tuple
@@ -64,6 +68,7 @@ class Motion:
     values: np.ndarray
     frame_time: float
     warnings: tuple = field(default_factory=tuple)
+    root_positions: str = "absolute"
 
     @property
     def frames(self):
@@ -298,13 +303,19 @@ def local_transforms(motion, frames=None):
     for j, channels in enumerate(motion.channels):
         columns = motion.columns(j)
         positioned = any(c.endswith("position") for c in channels)
-        # position channels replace the OFFSET; on a root the OFFSET is then ignored entirely
-        local[:, j, :3, 3] = 0.0 if positioned and motion.parents[j] < 0 else motion.offsets[j]
+        # position channels replace the OFFSET; on a root they are absolute (the OFFSET
+        # ignored) unless the clip measures them from it
+        root = motion.parents[j] < 0
+        local[:, j, :3, 3] = (0.0 if positioned and root and motion.root_positions == "absolute"
+                              else motion.offsets[j])
         rotation_axes, rotation_columns = [], []
         for channel, column in zip(channels, columns):
             axis = "XYZ".index(channel[0])
             if channel.endswith("position"):
-                local[:, j, axis, 3] = values[:, column]
+                if root and motion.root_positions == "offset":
+                    local[:, j, axis, 3] += values[:, column]
+                else:
+                    local[:, j, axis, 3] = values[:, column]
             else:
                 rotation_axes.append(channel[0])
                 rotation_columns.append(column)

@@ -139,6 +139,34 @@ def _chain_fractions(chain, parents, positions, roles):
     return np.array([(positions[j] - start) @ axis / length2 for j in chain])
 
 
+def _in_order(target_at, source_at):
+    """Pairs ``(target, source)`` of chain joints, in order along both chains (the first
+    target joint never takes a source joint above the one the second takes), as many as
+    the shorter chain has, nearest in normalised length overall."""
+    n, m = len(target_at), len(source_at)
+    pairs = min(n, m)
+    # cost[a][b]: best total for the first a target joints, the a-th paired with source b
+    best = {}
+    for a in range(n + 1):
+        for b in range(m + 1):
+            if a == 0:
+                best[a, b] = (0.0, [])
+                continue
+            options = []
+            if b > 0 and (a, b - 1) in best:
+                options.append(best[a, b - 1])  # skip source b-1
+            if b > 0 and (a - 1, b - 1) in best:
+                cost, chosen = best[a - 1, b - 1]
+                options.append((cost + abs(target_at[a - 1] - source_at[b - 1]),
+                                chosen + [(a - 1, b - 1)]))
+            if n > m and (a - 1, b) in best:
+                options.append(best[a - 1, b])  # a longer target chain: skip target a-1
+            if options:
+                best[a, b] = min(options, key=lambda o: (-len(o[1]), o[0]))
+    cost, chosen = best[n, m]
+    return chosen[:pairs]
+
+
 def automatic_joint_map(source_names, source_parents, source_positions, target_names,
                         target_parents, target_positions=None):
     """Map every target joint that has a counterpart to a source joint.
@@ -158,6 +186,10 @@ def automatic_joint_map(source_names, source_parents, source_positions, target_n
     source_parents = np.asarray(source_parents)
     target_parents = np.asarray(target_parents)
     notes = []
+    originals = list(source_names), list(target_names)
+    # a character's own prefix (Character1_LeftUpLeg) is not part of the joints' names
+    source_names, target_names = ([n[len(naming.shared_prefix(names)):] for n in names]
+                                  for names in originals)
     source_sides, swapped = body_sides(source_names, source_parents, source_positions)
     if swapped:
         notes.append("source joint names say left where the rest pose says right: sides taken "
@@ -203,15 +235,13 @@ def automatic_joint_map(source_names, source_parents, source_positions, target_n
             continue
         target_at = _chain_fractions(target_chain, target_parents, target_positions, target_roles)
         source_at = _chain_fractions(source_chain, source_parents, source_positions, source_roles)
-        for k, at in zip(target_chain, target_at):
-            free = [i for i in source_chain if i not in used]
-            if not free:
-                break
-            i = min(free, key=lambda i: abs(source_at[source_chain.index(i)] - at))
-            pairs[target_names[k]] = source_names[i]
-            used.add(i)
+        for a, b in _in_order(target_at, source_at):
+            pairs[target_names[target_chain[a]]] = source_names[source_chain[b]]
+            used.add(source_chain[b])
 
-    mapped_targets = [n for n in target_names if n in pairs]
-    return JointMap({n: pairs[n] for n in mapped_targets},
-                    tuple(n for n in target_names if n not in pairs),
-                    tuple(n for i, n in enumerate(source_names) if i not in used), tuple(notes))
+    source_of = dict(zip(source_names, originals[0]))
+    target_of = dict(zip(target_names, originals[1]))
+    return JointMap({target_of[n]: source_of[pairs[n]] for n in target_names if n in pairs},
+                    tuple(target_of[n] for n in target_names if n not in pairs),
+                    tuple(originals[0][i] for i in range(len(source_names)) if i not in used),
+                    tuple(notes))

@@ -18,6 +18,7 @@ t = target (our skeleton), "ref" = a pose in which both hold the same posture.
 from __future__ import annotations
 
 import logging
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -29,12 +30,10 @@ from .bvh import world_transforms
 from .foot_contacts import legs_of, pin_feet
 from .joint_map import JointMap, automatic_joint_map
 from .pose import rotations_between
+from .source_clip import HUMAN_HEIGHT, clip_roles, clip_up, source_facts
 
 log = logging.getLogger(__name__)
 
-#: A frame 0 this many times farther from frame 1 than frame 1 is from frame 2 is a
-#: synthetic reference pose (the CMU converters' T-pose), left out of the output.
-SYNTHETIC_REFERENCE_JUMP = 8.0
 
 
 @dataclass(frozen=True)
@@ -63,16 +62,10 @@ class Retargeted:
 
 
 def up_axis_of(positions, parents, names):
-    """The unit axis (±X, ±Y or ±Z) pointing from the root to the head in a pose."""
-    from .. import naming
-
-    root = int(np.flatnonzero(np.asarray(parents) < 0)[0])
-    heads = [j for j, n in enumerate(names) if naming.role(n) == "head"]
-    top = heads[0] if heads else int(np.argmax(np.linalg.norm(positions - positions[root], axis=1)))
-    direction = positions[top] - positions[root]
-    axis = np.zeros(3)
-    k = int(np.argmax(np.abs(direction)))
-    axis[k] = np.sign(direction[k]) or 1.0
+    """The unit axis (±X, ±Y or ±Z) pointing from the feet to the head in one pose (see
+    :func:`~kinskel_usd.motion.source_clip.source_facts` for a whole clip's)."""
+    positions = np.asarray(positions, dtype=np.float64)
+    axis, _ = clip_up(positions[None], parents, clip_roles(names, np.asarray(parents), positions))
     return axis
 
 
@@ -81,22 +74,34 @@ def _rotation_between(a, b):
     return rotations_between(a, b)[0]
 
 
+def _leg_ratio(skeleton, mapped, reference):
+    """Target leg length over source leg length (thigh + shin, hip to ankle, both sides
+    averaged; bones are rigid, so any frame tells), or None when no leg is mapped whole."""
+    roles = [naming.role(n) for n in skeleton.names]
+    ratios = []
+    for hip in [k for k, r in enumerate(roles) if r == "thigh"]:
+        knee = next((k for k, r in enumerate(roles) if r == "shin" and skeleton.parents[k] == hip), None)
+        ankle = next((k for k, r in enumerate(roles) if r == "foot" and skeleton.parents[k] == knee), None)
+        if knee is None or ankle is None or not all(j in mapped for j in (hip, knee, ankle)):
+            continue
+        ours = (np.linalg.norm(skeleton.positions[knee] - skeleton.positions[hip])
+                + np.linalg.norm(skeleton.positions[ankle] - skeleton.positions[knee]))
+        at = reference[:, :3, 3]
+        theirs = (np.linalg.norm(at[mapped[knee]] - at[mapped[hip]])
+                  + np.linalg.norm(at[mapped[ankle]] - at[mapped[knee]]))
+        if theirs > 0:
+            ratios.append(ours / theirs)
+    return float(np.mean(ratios)) if ratios else None
+
+
 def _height_above_floor(positions, joint, up):
     heights = positions @ up
     return float(heights[joint] - heights.min())
 
 
-def synthetic_reference(world):
-    """Whether frame 0 of a clip is a pose added before the capture (a jump to frame 1)."""
-    if len(world) < 3:
-        return False
-    first = np.linalg.norm(world[1, :, :3, 3] - world[0, :, :3, 3], axis=1).max()
-    second = np.linalg.norm(world[2, :, :3, 3] - world[1, :, :3, 3], axis=1).max()
-    return bool(first > SYNTHETIC_REFERENCE_JUMP * max(second, 1e-12))
-
-
-def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_frame=0,
-             keep_reference=None, in_place=False, fps=None, foot_fix=True):
+def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_frame=None,
+             keep_reference=None, in_place=False, fps=None, foot_fix=True, source_up=None,
+             source_units=None):
     """Retarget a BVH clip onto a skeleton.
 
     Parameters
@@ -108,17 +113,24 @@ def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_
         The target's up direction.
     joint_map : dict of str to str, optional
         Target joint -> source joint; default :func:`automatic_joint_map`.
-    reference_frame : int
-        The source frame that holds the reference posture.
+    reference_frame : int, optional
+        The source frame that holds the reference posture; default found (see
+        :func:`~kinskel_usd.motion.source_clip.source_facts`).
     keep_reference : bool, optional
-        Keep that frame in the output; default: drop it when it is synthetic (see
-        :func:`synthetic_reference`).
+        Keep that frame in the output; default: drop it when it is a pose added before the
+        capture.
     in_place : bool
         Keep the root over the origin (its horizontal motion removed).
     fps : float, optional
         Frame rate instead of the clip's.
     foot_fix : bool
         Pin feet in contact with the floor (see :mod:`kinskel_usd.motion.foot_contacts`).
+    source_up : (3,) array_like, optional
+        The clip's up axis; default found from the clip (feet below the head).
+    source_units : str, optional
+        A key of :data:`~kinskel_usd.motion.source_clip.UNITS`; default found from the
+        body's height. Only the report and a clip without legs (its root travel scaled by
+        units, not hip heights) use it.
 
     Returns
     -------
@@ -130,11 +142,16 @@ def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_
         A map naming joints that do not exist, or no mapped joint at all.
     """
     up = np.asarray(up, dtype=np.float64) / np.linalg.norm(up)
-    source_world = world_transforms(motion)
-    if not 0 <= reference_frame < motion.frames:
+    if reference_frame is not None and not 0 <= reference_frame < motion.frames:
         raise BadInputError(f"reference frame {reference_frame} is outside 0..{motion.frames - 1}")
+    facts, motion = source_facts(motion, up=source_up, units=source_units,
+                                 reference_frame=reference_frame)
+    for note in facts.notes:
+        warnings.warn(note)
+    reference_frame = facts.reference_frame
+    source_world = world_transforms(motion)
     reference = source_world[reference_frame]
-    source_up = up_axis_of(reference[:, :3, 3], motion.parents, motion.names)
+    source_up = facts.up
     change = _rotation_between(source_up, up)  # C: source world -> target world
 
     target_names = list(skeleton.names)
@@ -158,7 +175,7 @@ def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_
     if root not in mapped:
         raise BadInputError(f"the target's root {target_names[root]!r} has no source joint")
 
-    drop = synthetic_reference(source_world) if keep_reference is None else not keep_reference
+    drop = facts.synthetic_reference if keep_reference is None else not keep_reference
     frames = np.arange(motion.frames)
     if drop and reference_frame == 0:
         frames = frames[1:]
@@ -166,9 +183,13 @@ def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_
     reference_inverse = np.transpose(reference[:, :3, :3], (0, 2, 1))
 
     m_root = mapped[root]
-    source_height = _height_above_floor(reference[:, :3, 3] @ change.T, m_root, up)
-    target_height = _height_above_floor(target_ref[:, :3, 3], root, up)
-    scale = target_height / source_height if source_height > 0 else 1.0
+    scale = _leg_ratio(skeleton, mapped, reference)
+    if scale is None:  # legs not mapped: hip heights above the floor in the reference
+        source_height = _height_above_floor(reference[:, :3, 3] @ change.T, m_root, up)
+        target_height = _height_above_floor(target_ref[:, :3, 3], root, up)
+        scale = target_height / source_height if source_height > 0.05 * facts.height else None
+    if scale is None:  # no legs to measure: the clip's units onto the target's height
+        scale = (float(np.ptp(target_ref[:, :3, 3] @ up)) / HUMAN_HEIGHT) * facts.metres_per_unit
     travel = (source_world[frames][:, m_root, :3, 3] - reference[m_root, :3, 3]) @ change.T
     root_path = scale * travel + target_ref[root, :3, 3]
     if in_place:  # keep the height, stay over the reference position
@@ -208,7 +229,10 @@ def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_
         "source_frames": int(motion.frames), "frames": int(len(frames)),
         "reference_frame": int(reference_frame), "reference_dropped": bool(drop and reference_frame == 0),
         "source_frames_used": [int(frames[0]), int(frames[-1]) + 1],
-        "source_up": source_up.tolist(), "hip_height_ratio": scale,
+        "source_up": source_up.tolist(), "source_up_sure": facts.up_sure,
+        "source_root_positions": facts.root_positions, "source_units": facts.units,
+        "source_height_m": round(facts.height * facts.metres_per_unit, 3),
+        "hip_height_ratio": scale,
         "fps": float(fps or motion.fps), "foot_contacts": feet, **mapping.as_dict(),
     }
     log.info("retargeted %d frames; map %s; unmapped target joints %s", len(frames),
