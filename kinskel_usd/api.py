@@ -11,7 +11,7 @@ import time
 import warnings
 from pathlib import Path
 
-from .errors import BadInputError, KinskelError, NotHumanoidError
+from .errors import BadInputError, ImplausibleMotionError, KinskelError, NotHumanoidError
 from .files import write_text
 from .marker_files import read_markers_json
 from .mesh_files import read_mesh_file
@@ -217,7 +217,8 @@ def pose_file(input_path, output_path, turns, *, skeleton=None, time=1.0, overwr
 
 
 def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleton=None,
-             reference_frame=None, foot_fix=True, progress=None):
+             reference_frame=None, foot_fix=True, progress=None, source_up=None,
+             source_units=None, force=False):
     """Retarget a BVH clip onto the skeleton of a rigged stage, as a SkelAnimation.
 
     Parameters
@@ -239,10 +240,23 @@ def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleto
     foot_fix : bool
         Pin feet in contact with the floor.
     progress : callable(done, total, message), optional
+    source_up : (3,) array_like, optional
+        The clip's up axis; default found from the clip (feet below the head).
+    source_units : str, optional
+        The clip's units (``m``, ``cm``, ``mm``, ``dm``, ``in``, ``cmu``); default found.
+    force : bool
+        Write a result that fails the checks (upright, limbs, travel), with a warning.
 
     Returns
     -------
     RetargetResult
+
+    Raises
+    ------
+    BadInputError
+        A clip, map or skeleton that cannot be used.
+    ImplausibleMotionError
+        The result fails a check (unless ``force``); nothing is authored.
     """
     from .motion.bvh import Motion, read_bvh
     from .motion.retarget import retarget as retarget_motion
@@ -262,9 +276,14 @@ def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleto
     prim = find_skeleton(stage, skeleton)
     target = read_skeleton(prim)
     step(1, 3, f"retargeting {clip.frames} frames")
-    moved = retarget_motion(clip, target, up=up_vector(stage), joint_map=joint_map,
-                            in_place=in_place, fps=fps, reference_frame=reference_frame,
-                            foot_fix=foot_fix)
+    name = motion if isinstance(motion, (str, Path)) else "the clip"
+    try:
+        moved = retarget_motion(clip, target, up=up_vector(stage), joint_map=joint_map,
+                                in_place=in_place, fps=fps, reference_frame=reference_frame,
+                                foot_fix=foot_fix, source_up=source_up,
+                                source_units=source_units, force=force)
+    except ImplausibleMotionError as error:
+        raise ImplausibleMotionError(f"{name} onto <{prim.GetPath()}>: {error}") from None
     times = [float(t) for t in range(1, len(moved.local) + 1)]
     step(2, 3, f"writing {len(times)} frames")
     path = write_animation(stage, prim, moved.local, times, world=moved.world)
@@ -280,7 +299,8 @@ def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleto
 
 def retarget_file(rigged_path, motion_path, output_path, *, joint_map=None, fps=None,
                   in_place=False, skeleton=None, foot_fix=True, report_path=None,
-                  overwrite=False, progress=None, layer=False):
+                  overwrite=False, progress=None, layer=False, source_up=None,
+                  source_units=None, force=False):
     """Path form of :func:`retarget`: the rigged file and the clip in, a new file out (with
     ``layer``, only the animation's opinions, over the rigged file).
 
@@ -293,7 +313,8 @@ def retarget_file(rigged_path, motion_path, output_path, *, joint_map=None, fps=
     stage = output_stage(rigged_path, output_path, inputs=[rigged_path, motion_path],
                          overwrite=overwrite, layer=layer)
     result = retarget(stage, motion_path, joint_map=joint_map, fps=fps, in_place=in_place,
-                      skeleton=skeleton, foot_fix=foot_fix, progress=progress)
+                      skeleton=skeleton, foot_fix=foot_fix, progress=progress,
+                      source_up=source_up, source_units=source_units, force=force)
     save_output(stage, rigged_path, output_path, layer)
     result.report.update({"input": str(rigged_path), "motion": str(motion_path),
                           "output": str(output_path)})
@@ -304,7 +325,8 @@ def retarget_file(rigged_path, motion_path, output_path, *, joint_map=None, fps=
 
 def animate_file(input_path, motion_path, output_path, *, markers=None, mesh=None, options=None,
                  joint_map=None, fps=None, in_place=False, foot_fix=True, report_path=None,
-                 overwrite=False, progress=None):
+                 overwrite=False, progress=None, source_up=None, source_units=None,
+                 force=False):
     """Rig and retarget in one go: a USD asset with markers and a BVH clip in, an animated,
     skinned character out.
 
@@ -318,7 +340,8 @@ def animate_file(input_path, motion_path, output_path, *, markers=None, mesh=Non
                          overwrite=overwrite)
     rigged = rig(stage, markers=markers, mesh=mesh, options=options, progress=progress)
     moved = retarget(stage, motion_path, joint_map=joint_map, fps=fps, in_place=in_place,
-                     foot_fix=foot_fix, skeleton=rigged.skeleton_path, progress=progress)
+                     foot_fix=foot_fix, skeleton=rigged.skeleton_path, progress=progress,
+                     source_up=source_up, source_units=source_units, force=force)
     save_output(stage, input_path, output_path)
     report = {"rig": rigged.report, "retarget": moved.report, "input": str(input_path),
               "motion": str(motion_path), "output": str(output_path)}

@@ -26,6 +26,11 @@ class ImplausibleRigError(KinskelError):
     a right one), so it is not written: exit code 1. The message names the joints."""
 
 
+class ImplausibleMotionError(KinskelError):
+    """A retargeted motion failed a check (upside down, limbs off their source, a root
+    that does not travel), so it is not written: exit code 1. The message says which."""
+
+
 class NotHumanoidError(BadInputError):
     """Markers were to be proposed, but the mesh is not a humanoid standing on its feet (or
     its limbs cannot be found). ``part`` names what was not found: ``"arm"``, ``"leg"``,

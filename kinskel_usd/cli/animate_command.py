@@ -1,7 +1,7 @@
 """``kinskel animate BODY.usd MOTION.bvh -o OUT.usda``: rig and retarget in one go."""
 from __future__ import annotations
 
-from .retarget_command import add_options
+from .retarget_command import add_options, motion_options
 
 
 def add_parser(sub):
@@ -24,10 +24,8 @@ def run(args):
 
     with progress_for(args) as progress:
         report = animate_file(args.input, args.motion, args.output, markers=args.markers,
-                              mesh=args.mesh, joint_map=args.map, fps=args.fps,
-                              in_place=args.in_place, foot_fix=not args.no_foot_fix,
-                              report_path=args.report, overwrite=args.overwrite,
-                              progress=progress).report
+                              mesh=args.mesh, report_path=args.report, overwrite=args.overwrite,
+                              progress=progress, **motion_options(args)).report
     if not args.quiet:
         moved = report["retarget"]
         print(f"wrote {args.output}: {len(report['rig']['joints'])} joints, {moved['frames']} "

@@ -167,6 +167,24 @@ def _in_order(target_at, source_at):
     return chosen[:pairs]
 
 
+def _finger_pairs(source_names, source_sides, target_names, target_sides, source_depth,
+                  target_depth):
+    """``(target, source)`` pairs of finger joints: the same finger of the same side, joint
+    after joint from the knuckle out (Mixamo's three per finger onto Unreal's three; CMU's
+    one onto the first)."""
+    def chains(names, sides, depth):
+        out = {}
+        for j, name in enumerate(names):
+            which = naming.finger(name)
+            if which is not None and sides[j] != naming.CENTRE:
+                out.setdefault((sides[j], which[0]), []).append(j)
+        return {key: sorted(js, key=lambda j: depth[j]) for key, js in out.items()}
+
+    theirs = chains(source_names, source_sides, source_depth)
+    for key, ours in chains(target_names, target_sides, target_depth).items():
+        yield from zip(ours, theirs.get(key, []))
+
+
 def automatic_joint_map(source_names, source_parents, source_positions, target_names,
                         target_parents, target_positions=None):
     """Map every target joint that has a counterpart to a source joint.
@@ -238,6 +256,12 @@ def automatic_joint_map(source_names, source_parents, source_positions, target_n
         for a, b in _in_order(target_at, source_at):
             pairs[target_names[target_chain[a]]] = source_names[source_chain[b]]
             used.add(source_chain[b])
+
+    for k, i in _finger_pairs(source_names, source_sides, target_names, target_sides,
+                              source_depth, _depths(target_parents)):
+        if target_names[k] not in pairs and i not in used:
+            pairs[target_names[k]] = source_names[i]
+            used.add(i)
 
     source_of = dict(zip(source_names, originals[0]))
     target_of = dict(zip(target_names, originals[1]))

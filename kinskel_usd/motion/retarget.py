@@ -24,12 +24,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import naming
-from ..errors import BadInputError
+from ..errors import BadInputError, ImplausibleMotionError
 from ..skeleton_tree import children_lists, local_from_world, topological_order
 from .bvh import world_transforms
 from .foot_contacts import legs_of, pin_feet
 from .joint_map import JointMap, automatic_joint_map
 from .pose import rotations_between
+from .retarget_checks import retarget_faults
 from .source_clip import HUMAN_HEIGHT, clip_roles, clip_up, source_facts
 
 log = logging.getLogger(__name__)
@@ -74,6 +75,12 @@ def _rotation_between(a, b):
     return rotations_between(a, b)[0]
 
 
+def _legs_mapped(pairs, target_names):
+    """Whether a thigh and a shin of the target have source joints."""
+    roles = {naming.role(n) for n in target_names if n in pairs}
+    return {"thigh", "shin"} <= roles
+
+
 def _leg_ratio(skeleton, mapped, reference):
     """Target leg length over source leg length (thigh + shin, hip to ankle, both sides
     averaged; bones are rigid, so any frame tells), or None when no leg is mapped whole."""
@@ -101,7 +108,7 @@ def _height_above_floor(positions, joint, up):
 
 def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_frame=None,
              keep_reference=None, in_place=False, fps=None, foot_fix=True, source_up=None,
-             source_units=None):
+             source_units=None, force=False):
     """Retarget a BVH clip onto a skeleton.
 
     Parameters
@@ -131,6 +138,10 @@ def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_
         A key of :data:`~kinskel_usd.motion.source_clip.UNITS`; default found from the
         body's height. Only the report and a clip without legs (its root travel scaled by
         units, not hip heights) use it.
+    force : bool
+        Return a result that fails the checks of
+        :mod:`~kinskel_usd.motion.retarget_checks` (upright, limbs, travel), with a
+        warning, instead of raising.
 
     Returns
     -------
@@ -140,6 +151,8 @@ def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_
     ------
     BadInputError
         A map naming joints that do not exist, or no mapped joint at all.
+    ImplausibleMotionError
+        The result fails a check (and ``force`` is not set).
     """
     up = np.asarray(up, dtype=np.float64) / np.linalg.norm(up)
     if reference_frame is not None and not 0 <= reference_frame < motion.frames:
@@ -167,6 +180,10 @@ def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_
                            tuple(n for n in motion.names if n not in joint_map.values()))
     if not mapping.pairs:
         raise BadInputError("no target joint could be mapped to a source joint (pass --map)")
+    if joint_map is None and not _legs_mapped(mapping.pairs, target_names):
+        raise BadInputError(f"the clip has no legs kinskel can map (its joints: "
+                            f"{', '.join(motion.names[:8])}{' …' if len(motion.names) > 8 else ''}); "
+                            "pass --map to say which joints are which")
     source_index = {n: i for i, n in enumerate(motion.names)}
     mapped = {target_names.index(k): source_index[m] for k, m in mapping.pairs.items()}
 
@@ -224,6 +241,14 @@ def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_
         world, pinned = pin_feet(world, skeleton.parents, legs, up=up, fps=float(fps or motion.fps),
                                  height=body_height)
         feet = {target_names[ankle]: info for ankle, info in pinned.items()}
+    faults = retarget_faults(world, target_names, skeleton.parents, mapping.pairs,
+                             source_world[frames], motion.names, motion.parents, change, up, scale,
+                             in_place=in_place)
+    if faults and not force:
+        raise ImplausibleMotionError(f"{faults[0]}; nothing was written (pass --force to write "
+                                     "it anyway)")
+    for fault in faults:
+        warnings.warn(f"written anyway (--force): {fault}")
     local = local_from_world(world, skeleton.parents)
     report = {
         "source_frames": int(motion.frames), "frames": int(len(frames)),
@@ -233,7 +258,8 @@ def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_
         "source_root_positions": facts.root_positions, "source_units": facts.units,
         "source_height_m": round(facts.height * facts.metres_per_unit, 3),
         "hip_height_ratio": scale,
-        "fps": float(fps or motion.fps), "foot_contacts": feet, **mapping.as_dict(),
+        "fps": float(fps or motion.fps), "foot_contacts": feet, "check_faults": faults,
+        **mapping.as_dict(),
     }
     log.info("retargeted %d frames; map %s; unmapped target joints %s", len(frames),
              mapping.pairs, list(mapping.unmapped_target))

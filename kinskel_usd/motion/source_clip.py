@@ -110,10 +110,16 @@ def source_facts(motion, *, up=None, units=None, reference_frame=None):
 def clip_roles(names, parents, positions):
     """Roles of a clip's joints, limb chains put in order (see
     :func:`~kinskel_usd.motion.joint_map.limb_roles`), sides from the pose."""
+    return clip_sides_and_roles(names, parents, positions)[1]
+
+
+def clip_sides_and_roles(names, parents, positions):
+    """``(sides, roles)`` of a clip's joints: :data:`~kinskel_usd.naming.LEFT` … from the
+    pose (names confirming), roles with limb chains put in order."""
     prefix = len(naming.shared_prefix(names))
     names = [n[prefix:] for n in names]
     sides, _ = body_sides(names, parents, positions)
-    return limb_roles(names, parents, sides, positions)
+    return sides, limb_roles(names, parents, sides, positions)
 
 
 def clip_up(points, parents, roles):

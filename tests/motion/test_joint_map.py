@@ -87,3 +87,26 @@ def test_sides_come_from_the_rest_pose_when_names_lie(walk_text):
     mapping = automatic_joint_map(motion.names, motion.parents, positions, target, parents)
     assert mapping.notes and "rest pose" in mapping.notes[0]
     assert mapping.pairs["LeftForeArm"] == "RightForeArm"  # the joint that sits on the left
+
+
+def test_fingers_map_finger_by_finger_from_the_knuckle_out():
+    from kinskel_usd.motion.joint_map import automatic_joint_map
+
+    def hand(names_of):
+        names, parents, positions = ["Hips", "Spine", "LeftArm", "LeftForeArm", "LeftHand"], \
+            [-1, 0, 1, 2, 3], [[0, 1, 0], [0, 1.3, 0], [0.2, 1.5, 0], [0.5, 1.5, 0], [0.8, 1.5, 0]]
+        for f, finger in enumerate(("Thumb", "Index", "Middle", "Ring", "Pinky")):
+            parent = 4
+            for segment in (1, 2, 3):
+                names.append(names_of(finger, segment))
+                parents.append(parent)
+                parent = len(names) - 1
+                positions.append([0.85 + 0.03 * segment, 1.5, 0.02 * (f - 2)])
+        return names, np.array(parents), np.array(positions, float)
+
+    mixamo = hand(lambda finger, k: f"Beta:LeftHand{finger}{k}")
+    unreal = hand(lambda finger, k: f"{finger.lower()}_0{k}_l")
+    mapping = automatic_joint_map(*mixamo, *unreal)
+    for finger in ("Thumb", "Index", "Middle", "Ring", "Pinky"):
+        for k in (1, 2, 3):
+            assert mapping.pairs[f"{finger.lower()}_0{k}_l"] == f"Beta:LeftHand{finger}{k}"
