@@ -118,30 +118,18 @@ if __name__ == "__main__" and "--quality" in sys.argv:
 
 def variants():
     """Other writings of the CMU walk against the original; the Rigify idle on four bodies."""
-    import warnings
-
     import numpy as np
 
     from bvh_variants import along_x, cut, renamed, root_from_offset, with_root_above
-    from kinskel_usd.model import Markers, PolygonMesh
     from kinskel_usd.motion.bvh import format_bvh, parse_bvh, world_transforms
     from kinskel_usd.motion.retarget import retarget
     from kinskel_usd.motion.source_clip import source_facts
-    from kinskel_usd.pipeline.rig import rig_mesh
     from motion_figures import segment_angles
-    from realdata import body, clicked_markers
-
-    def skeleton(name):
-        points, triangles, truth, front = body(name)
-        markers = clicked_markers(points, triangles, truth, front)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            return rig_mesh(PolygonMesh(points, np.full(len(triangles), 3), triangles.ravel()),
-                            Markers(tuple(markers), np.array(list(markers.values())))).skeleton
+    from realdata import makehuman_skeleton
 
     limbs = [(f"{s}{a}", f"{s}{b}") for s in ("Left", "Right")
              for a, b in (("UpLeg", "Leg"), ("Leg", "Foot"), ("Arm", "ForeArm"), ("ForeArm", "Hand"))]
-    target = skeleton("mh_base_neutral")
+    target = makehuman_skeleton("mh_base_neutral")
     names = list(target.names)
     walk = read_bvh(DATA / "motion/cmu_cgspeed/02_01_walk.bvh")
     original = retarget(walk, target, foot_fix=False)
@@ -182,7 +170,7 @@ def variants():
     print("the Rigify idle (003_genuine.bvh) onto each MakeHuman body:")
     for name in ("mh_base_neutral", "mh_male_young_average", "mh_female_young_average",
                  "mh_female_young_athletic"):
-        rig = skeleton(name)
+        rig = makehuman_skeleton(name)
         started = time.perf_counter()
         moved = retarget(idle, rig)
         seconds = time.perf_counter() - started

@@ -82,6 +82,21 @@ def clicked_markers(points, triangles, truth, front, names=MARKED):
     return markers_seen_from(front, points, triangles, {n: truth[n] for n in names})
 
 
+def makehuman_skeleton(name="mh_base_neutral"):
+    """The skeleton ``rig_mesh`` makes inside a MakeHuman body from its clicked markers."""
+    import warnings
+
+    from kinskel_usd.model import Markers, PolygonMesh
+    from kinskel_usd.pipeline.rig import rig_mesh
+
+    points, triangles, truth, front = body(name)
+    markers = clicked_markers(points, triangles, truth, front)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return rig_mesh(PolygonMesh(points, np.full(len(triangles), 3), triangles.ravel()),
+                        Markers(tuple(markers), np.array(list(markers.values())))).skeleton
+
+
 def import_makehuman_asset(folder, name="mh_base_neutral"):
     """``kinskel import`` of a MakeHuman body with its clicked markers into ``folder``.
 

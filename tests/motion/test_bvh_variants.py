@@ -8,11 +8,9 @@ import numpy as np
 import pytest
 
 from bvh_variants import along_x, cut, renamed, root_from_offset, with_root_above
-from kinskel_usd.model import Markers, PolygonMesh
 from kinskel_usd.motion.bvh import format_bvh, parse_bvh, read_bvh
 from kinskel_usd.motion.retarget import retarget
-from kinskel_usd.pipeline.rig import rig_mesh
-from realdata import DATA, body, clicked_markers, need_data
+from realdata import DATA, makehuman_skeleton, need_data
 
 LIMBS = [(f"{s}{a}", f"{s}{b}") for s in ("Left", "Right")
          for a, b in (("UpLeg", "Leg"), ("Leg", "Foot"), ("Arm", "ForeArm"), ("ForeArm", "Hand"))]
@@ -36,12 +34,7 @@ VARIANTS = {
 
 @pytest.fixture(scope="module")
 def skeleton():
-    points, triangles, truth, front = body("mh_base_neutral")
-    markers = clicked_markers(points, triangles, truth, front)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return rig_mesh(PolygonMesh(points, np.full(len(triangles), 3), triangles.ravel()),
-                        Markers(tuple(markers), np.array(list(markers.values())))).skeleton
+    return makehuman_skeleton()
 
 
 @pytest.fixture(scope="module")

@@ -1,16 +1,12 @@
 """Every clip onto skeletons rigged from each MakeHuman body (core only, no files)."""
-import warnings
-
 import numpy as np
 import pytest
 
-from kinskel_usd.model import Markers, PolygonMesh
 from kinskel_usd.motion.bvh import read_bvh, world_transforms
 from kinskel_usd.motion.foot_contacts import skate_ratio
 from kinskel_usd.motion.retarget import retarget
-from kinskel_usd.pipeline.rig import rig_mesh
 from motion_figures import segment_angles
-from realdata import DATA, body, clicked_markers
+from realdata import DATA, makehuman_skeleton
 
 BODIES = ["mh_base_neutral", "mh_male_young_average", "mh_female_young_average",
           "mh_female_young_athletic"]
@@ -23,13 +19,7 @@ LIMBS = [(f"{s}{a}", f"{s}{b}") for s in ("Left", "Right")
 
 @pytest.fixture(scope="module", params=BODIES)
 def skeleton(request):
-    points, triangles, truth, front = body(request.param)
-    markers = clicked_markers(points, triangles, truth, front)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        rigged = rig_mesh(PolygonMesh(points, np.full(len(triangles), 3), triangles.ravel()),
-                          Markers(tuple(markers), np.array(list(markers.values()))))
-    return rigged.skeleton
+    return makehuman_skeleton(request.param)
 
 
 @pytest.mark.parametrize("clip", CLIPS)

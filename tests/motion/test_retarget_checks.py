@@ -1,7 +1,6 @@
 """Clips from outside CMU onto rigged bodies, and the checks that refuse what cannot be
 vouched for: upside down, a limb off its source, a root that stays while the source walks,
 a clip with no legs or random rotations."""
-import warnings
 from dataclasses import replace
 
 import numpy as np
@@ -9,13 +8,11 @@ import pytest
 
 from bvh_fixtures import bvh_text
 from kinskel_usd.errors import BadInputError, ImplausibleMotionError
-from kinskel_usd.model import Markers, PolygonMesh
 from kinskel_usd.motion.bvh import parse_bvh, read_bvh, world_transforms
 from kinskel_usd.motion.retarget import retarget
 from kinskel_usd.motion.source_clip import source_facts
-from kinskel_usd.pipeline.rig import rig_mesh
 from motion_figures import segment_angles
-from realdata import DATA, body, clicked_markers, need_data
+from realdata import DATA, makehuman_skeleton, need_data
 
 BODIES = ["mh_base_neutral", "mh_male_young_average", "mh_female_young_average",
           "mh_female_young_athletic"]
@@ -25,24 +22,15 @@ RIGIFY = "motion/rigify_reactidle/003_genuine.bvh"
 WALK = "motion/cmu_cgspeed/02_01_walk.bvh"
 
 
-def _skeleton(name):
-    points, triangles, truth, front = body(name)
-    markers = clicked_markers(points, triangles, truth, front)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return rig_mesh(PolygonMesh(points, np.full(len(triangles), 3), triangles.ravel()),
-                        Markers(tuple(markers), np.array(list(markers.values())))).skeleton
-
-
 @pytest.fixture(scope="module")
 def base():
-    return _skeleton("mh_base_neutral")
+    return makehuman_skeleton("mh_base_neutral")
 
 
 @pytest.mark.parametrize("name", BODIES)
 def test_the_rigify_idle_stands_upright_with_its_limbs(name):
     need_data()
-    skeleton = _skeleton(name)
+    skeleton = makehuman_skeleton(name)
     motion = read_bvh(DATA / RIGIFY)
     moved = retarget(motion, skeleton)
     assert moved.report["source_up"] == [0.0, 1.0, 0.0] and moved.report["source_up_sure"]
