@@ -12,8 +12,9 @@ __version__ = "0.1.0"
 
 #: public name -> the module that defines it
 _EXPORTS = {
-    **{name: ".api" for name in ("rig", "rig_file", "import_mesh", "retarget", "retarget_file",
-                                 "pose_file", "animate_file", "demo")},
+    **{name: ".api" for name in ("rig", "rig_file", "import_mesh")},
+    **{name: ".animation" for name in ("retarget", "retarget_file", "animate_file", "pose_file",
+                                       "demo")},
     **{name: ".proposing" for name in ("propose_markers", "propose_markers_file")},
     **{name: ".results" for name in ("RigResult", "MarkersResult", "RetargetResult",
                                      "AnimateResult", "ImportResult", "PoseResult",

@@ -18,7 +18,7 @@ def add_parser(sub):
 
 
 def run(args):
-    from ..api import animate_file
+    from ..animation import animate_file
 
     from .progress import progress_for
 

@@ -14,7 +14,7 @@ def add_parser(sub):
 
 
 def run(args):
-    from ..api import demo
+    from ..animation import demo
 
     from .progress import progress_for
 

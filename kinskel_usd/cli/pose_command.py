@@ -19,7 +19,7 @@ def add_parser(sub):
 
 
 def run(args):
-    from ..api import pose_file
+    from ..animation import pose_file
     from ..errors import BadInputError
 
     if len(args.joint) != len(args.rotate):

@@ -48,7 +48,7 @@ def add_parser(sub):
 
 
 def run(args):
-    from ..api import retarget_file
+    from ..animation import retarget_file
 
     from .progress import progress_for
 

@@ -1,0 +1,104 @@
+"""Rig time and memory as a body grows from 13k to 856k vertices (prints a table).
+
+    python benchmarks/bench_scale.py [--sizes 13k,54k,214k,856k] [--runs 1] [--stages]
+
+One MakeHuman body (mh_base_neutral, 13k vertices) subdivided once, twice and three times
+(each time every triangle into four, then one light Taubin smoothing step), its true
+joints clicked from the front as markers; each size imported to USD and rigged by the
+whole `kinskel rig` command in a fresh process. Per size: wall time (median of the runs),
+peak memory of that process, and the joints' distance from the 13k rig's and from the
+body's ground truth, % of height. ``--stages`` prints the rig's time per stage too.
+"""
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests"))
+
+from realdata import body, clicked_markers  # noqa: E402
+
+SIZES = {"13k": 0, "54k": 1, "214k": 2, "856k": 3}
+
+
+def subdivided(points, triangles, levels):
+    """The body with every triangle split into four ``levels`` times, lightly smoothed."""
+    import trimesh
+
+    mesh = trimesh.Trimesh(points, triangles, process=False)
+    for _ in range(levels):
+        vertices, faces = trimesh.remesh.subdivide(mesh.vertices, mesh.faces)
+        mesh = trimesh.Trimesh(vertices, faces, process=False)
+        trimesh.smoothing.filter_taubin(mesh, iterations=1)
+    return np.asarray(mesh.vertices), np.asarray(mesh.faces)
+
+
+def write_obj(path, points, triangles):
+    with open(path, "w") as stream:
+        np.savetxt(stream, points, fmt="v %.6f %.6f %.6f")
+        np.savetxt(stream, triangles + 1, fmt="f %d %d %d")
+
+
+def run(arguments):
+    """``(seconds, peak MiB)`` of a kinskel command in a fresh process."""
+    started = time.perf_counter()
+    process = subprocess.Popen([sys.executable, "-m", "kinskel_usd", *arguments],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=ROOT)
+    _, status, usage = os.wait4(process.pid, 0)
+    seconds = time.perf_counter() - started
+    if status != 0:
+        raise SystemExit(f"kinskel {' '.join(arguments)} failed: {process.stderr.read().decode()}")
+    return seconds, usage.ru_maxrss / 1024
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sizes", default=",".join(SIZES))
+    parser.add_argument("--runs", type=int, default=1)
+    parser.add_argument("--stages", action="store_true")
+    args = parser.parse_args()
+    folder = Path(tempfile.mkdtemp(prefix="kinskel-scale-"))
+    points, triangles, truth, front = body("mh_base_neutral")
+    markers = clicked_markers(points, triangles, truth, front)
+    (folder / "markers.json").write_text(json.dumps({k: v.tolist() for k, v in markers.items()}))
+    height = np.ptp(points[:, 1])
+    first = None
+    print(f"{'size':>6s} {'vertices':>9s} {'wall s':>8s} {'peak MiB':>9s} {'vs 13k':>8s} "
+          f"{'vs truth':>9s}  stages")
+    for label in args.sizes.split(","):
+        p, t = subdivided(points, triangles, SIZES[label])
+        obj, asset = folder / f"{label}.obj", folder / f"{label}.usda"
+        write_obj(obj, p, t)
+        subprocess.run([sys.executable, "-m", "kinskel_usd", "--quiet", "import", str(obj),
+                        "--markers", str(folder / "markers.json"), "--up-axis", "Y",
+                        "--meters-per-unit", "0.1", "-o", str(asset), "--overwrite"],
+                       check=True, cwd=ROOT)
+        times, peaks = [], []
+        for _ in range(args.runs):
+            report = folder / f"{label}.json"
+            seconds, peak = run(["--quiet", "rig", str(asset), "-o", str(folder / f"{label}_rig.usdc"),
+                                 "--report", str(report), "--no-cache"])
+            times.append(seconds)
+            peaks.append(peak)
+        done = json.loads(report.read_text())
+        joints = {j["marker"]: np.array(j["position"]) for j in done["joints"]}
+        first = first or joints
+        apart = max(np.linalg.norm(joints[n] - first[n]) for n in joints) / height
+        wrong = np.mean([np.linalg.norm(joints[n] - truth[n]) for n in joints]) / height
+        stages = " ".join(f"{k} {v:.2f}" for k, v in done["timings_s"].items()) if args.stages else ""
+        print(f"{label:>6s} {len(p):9d} {statistics.median(times):8.2f} {max(peaks):9.0f} "
+              f"{100 * apart:7.2f}% {100 * wrong:8.2f}%  {stages}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
