@@ -96,6 +96,10 @@ def main():
         apart = max(np.linalg.norm(joints[n] - first[n]) for n in joints) / height
         wrong = np.mean([np.linalg.norm(joints[n] - truth[n]) for n in joints]) / height
         stages = " ".join(f"{k} {v:.2f}" for k, v in done["timings_s"].items()) if args.stages else ""
+        if args.stages:
+            worst = sorted(joints, key=lambda n: -np.linalg.norm(joints[n] - first[n]))[:3]
+            stages += " | farthest from 13k: " + ", ".join(
+                f"{n} {100 * np.linalg.norm(joints[n] - first[n]) / height:.2f}%" for n in worst)
         print(f"{label:>6s} {len(p):9d} {statistics.median(times):8.2f} {max(peaks):9.0f} "
               f"{100 * apart:7.2f}% {100 * wrong:8.2f}%  {stages}", flush=True)
 

@@ -19,7 +19,7 @@ from .pipeline.runner import recorded_warnings, run_stages
 from .results import MarkersResult
 
 #: The rig's stages up to the proposal.
-PROPOSAL_STAGES = tuple(s for s in RIG_STAGES if s.name in ("intake", "markers"))
+PROPOSAL_STAGES = tuple(s for s in RIG_STAGES if s.name in ("intake", "proxy", "markers"))
 
 
 def propose_markers(stage_or_mesh, *, markers=None, mesh=None, up=None, front=None):

@@ -8,49 +8,62 @@ from scipy.spatial import cKDTree
 CANDIDATES = 16
 
 
-def _closest_on_triangles(p, a, b, c):
-    """Barycentric coordinates ``(m, 3)`` of the point of each triangle abc nearest p (Ericson,
-    Real-Time Collision Detection, 5.1.5), all arrays ``(m, 3)``."""
-    ab, ac, ap = b - a, c - a, p - a
+#: Query points handled at once (bounds the memory of a million-point query).
+CHUNK = 65_536
+
+
+class _Triangles:
+    """Per-triangle constants of the closest-point test: corner a, edges ab and ac and
+    their dot products (so that each (point, triangle) pair costs two dot products)."""
+
+    def __init__(self, corners):
+        self.corners = corners
+        self.a = corners[:, 0]
+        self.ab = corners[:, 1] - corners[:, 0]
+        self.ac = corners[:, 2] - corners[:, 0]
+        self.abab = np.einsum("ij,ij->i", self.ab, self.ab)
+        self.acac = np.einsum("ij,ij->i", self.ac, self.ac)
+        self.abac = np.einsum("ij,ij->i", self.ab, self.ac)
+
+
+def _pair_distances(points, triangles, query, triangle):
+    """Barycentrics ``(m, 3)`` and distances ``(m,)`` of the point of each triangle nearest
+    each query point, for (query point, triangle) pairs (Ericson, Real-Time Collision
+    Detection, 5.1.5, with the per-triangle products taken once). ``triangles`` is a
+    :class:`_Triangles` or a ``(t, 3, 3)`` array of corners."""
+    if not isinstance(triangles, _Triangles):
+        triangles = _Triangles(np.asarray(triangles, dtype=np.float64))
+    ab, ac = triangles.ab[triangle], triangles.ac[triangle]
+    ap = points[query] - triangles.a[triangle]
     d1, d2 = np.einsum("ij,ij->i", ab, ap), np.einsum("ij,ij->i", ac, ap)
-    bp = p - b
-    d3, d4 = np.einsum("ij,ij->i", ab, bp), np.einsum("ij,ij->i", ac, bp)
-    cp = p - c
-    d5, d6 = np.einsum("ij,ij->i", ab, cp), np.einsum("ij,ij->i", ac, cp)
+    abab, acac, abac = triangles.abab[triangle], triangles.acac[triangle], triangles.abac[triangle]
+    d3, d4 = d1 - abab, d2 - abac  # ab.bp, ac.bp
+    d5, d6 = d1 - abac, d2 - acac  # ab.cp, ac.cp
     va, vb, vc = d3 * d6 - d5 * d4, d5 * d2 - d1 * d6, d1 * d4 - d3 * d2
     with np.errstate(divide="ignore", invalid="ignore"):
-        denominator = va + vb + vc
-        v = np.where(np.abs(denominator) > 0, vb / denominator, 1 / 3)
-        w = np.where(np.abs(denominator) > 0, vc / denominator, 1 / 3)
-        bary = np.stack([1 - v - w, v, w], axis=1)
-        # vertex regions
-        bary[(d1 <= 0) & (d2 <= 0)] = [1, 0, 0]
-        bary[(d3 >= 0) & (d4 <= d3)] = [0, 1, 0]
-        bary[(d6 >= 0) & (d5 <= d6)] = [0, 0, 1]
-        # edge regions
-        edge_ab = (vc <= 0) & (d1 >= 0) & (d3 <= 0)
-        t = d1 / (d1 - d3)
-        bary[edge_ab] = np.stack([1 - t, t, 0 * t], axis=1)[edge_ab]
-        edge_ac = (vb <= 0) & (d2 >= 0) & (d6 <= 0)
-        t = d2 / (d2 - d6)
-        bary[edge_ac] = np.stack([1 - t, 0 * t, t], axis=1)[edge_ac]
-        edge_bc = (va <= 0) & ((d4 - d3) >= 0) & ((d5 - d6) >= 0)
-        t = (d4 - d3) / ((d4 - d3) + (d5 - d6))
-        bary[edge_bc] = np.stack([0 * t, 1 - t, t], axis=1)[edge_bc]
-    return np.nan_to_num(bary, nan=1 / 3)
+        total = va + vb + vc
+        v = np.where(total != 0, vb / total, 1 / 3)
+        w = np.where(total != 0, vc / total, 1 / 3)
+        t_ab = np.clip(d1 / (d1 - d3), 0, 1)
+        t_ac = np.clip(d2 / (d2 - d6), 0, 1)
+        t_bc = np.clip((d4 - d3) / ((d4 - d3) + (d5 - d6)), 0, 1)
+    # regions in Ericson's order: vertices, then edges, else the face
+    regions = [(d1 <= 0) & (d2 <= 0), (d3 >= 0) & (d4 <= d3), (d6 >= 0) & (d5 <= d6),
+               (vc <= 0) & (d1 >= 0) & (d3 <= 0), (vb <= 0) & (d2 >= 0) & (d6 <= 0),
+               (va <= 0) & ((d4 - d3) >= 0) & ((d5 - d6) >= 0)]
+    zero, one = np.zeros_like(d1), np.ones_like(d1)
+    v = np.select(regions, [zero, one, zero, t_ab, zero, 1 - t_bc], v)
+    w = np.select(regions, [zero, zero, one, zero, t_ac, t_bc], w)
+    v, w = np.nan_to_num(v, nan=1 / 3), np.nan_to_num(w, nan=1 / 3)
+    offset = ap - v[:, None] * ab - w[:, None] * ac
+    return np.column_stack([1 - v - w, v, w]), np.linalg.norm(offset, axis=1)
 
 
-def _pair_distances(points, corners, query, triangle):
-    """Barycentrics ``(m, 3)`` and distances ``(m,)`` for (query point, triangle) pairs."""
-    p = points[query]
-    tri = corners[triangle]
-    bary = _closest_on_triangles(p, tri[:, 0], tri[:, 1], tri[:, 2])
-    nearest = np.einsum("ij,ijk->ik", bary, tri)
-    return bary, np.linalg.norm(nearest - p, axis=1)
-
-
-def closest_points(vertices, triangles, points):
-    """The nearest point of the surface to each query point, exactly.
+def closest_points(vertices, triangles, points, *, within=0.0):
+    """The nearest point of the surface to each query point, exactly; or, with ``within``
+    > 0, a point of the surface no farther than ``within`` where the first guess finds one
+    (for points on the surface, such as a finer mesh of it: several times faster, and a
+    point between two sheets closer than ``within`` may take either).
 
     A first guess from the ``CANDIDATES`` triangles with the nearest centres gives each
     query point an upper bound ``d`` on its distance. A triangle can hold a nearer point
@@ -77,27 +90,49 @@ def closest_points(vertices, triangles, points):
     corners = vertices[triangles]
     centres = corners.mean(axis=1)
     radii = np.linalg.norm(corners - centres[:, None], axis=2).max(axis=1)
-    n, k = len(points), min(CANDIDATES, len(triangles))
+    index = cKDTree(centres)
+    corners = _Triangles(corners)
+    scale = max(float(radii.max()), 1e-300)
+    levels = np.floor(np.log2(np.maximum(radii, scale * 1e-12) / scale)).astype(np.int64)
+    classes = []
+    for level in np.unique(levels):
+        members = np.flatnonzero(levels == level)
+        classes.append((members, float(radii[members].max()), cKDTree(centres[members])))
+    parts = [_closest(points[start:start + CHUNK], corners, centres, radii, index, classes, within)
+             for start in range(0, max(len(points), 1), CHUNK)]
+    return tuple(np.concatenate([part[i] for part in parts]) for i in range(3))
+
+
+def _closest(points, corners, centres, radii, index, classes, within):
+    """:func:`closest_points` for one chunk of query points."""
+    n, k = len(points), min(CANDIDATES, len(centres))
     rows = np.arange(n)
-    _, guess = cKDTree(centres).query(points, k=k)
+    gaps, guess = index.query(points, k=k, workers=-1)
     guess = guess.reshape(n, k)
+    farthest = gaps.reshape(n, k)[:, -1]
     bary, distance = _pair_distances(points, corners, np.repeat(rows, k), guess.ravel())
     distance = distance.reshape(n, k)
     pick = np.argmin(distance, axis=1)
     best_triangle = guess[rows, pick]
     best_bary = bary.reshape(n, k, 3)[rows, pick]
     best = distance[rows, pick]
-    # every triangle whose bounding sphere reaches within the bound, class by class
-    scale = max(float(radii.max()), 1e-300)
-    classes = np.floor(np.log2(np.maximum(radii, scale * 1e-12) / scale)).astype(np.int64)
-    for level in np.unique(classes):
-        members = np.flatnonzero(classes == level)
-        reach = best + float(radii[members].max())
-        found = cKDTree(centres[members]).query_ball_point(points, reach)
-        counts = np.fromiter((len(f) for f in found), dtype=np.int64, count=n)
+    # every triangle whose bounding sphere reaches within the bound, class by class; a
+    # triangle outside the k nearest centres is at least (k-th centre distance - its
+    # radius) away, so only points whose bound beats that need looking at
+    for members, largest, tree in classes:
+        if k == len(centres):
+            break
+        unsure = np.flatnonzero((farthest - largest < best) & (best > within))
+        if len(unsure):  # nor when even the class's nearest centre is too far
+            nearest, _ = tree.query(points[unsure], k=1, workers=-1)
+            unsure = unsure[nearest - largest < best[unsure]]
+        if not len(unsure):
+            continue
+        found = tree.query_ball_point(points[unsure], best[unsure] + largest, workers=-1)
+        counts = np.fromiter((len(f) for f in found), dtype=np.int64, count=len(unsure))
         if not counts.any():
             continue
-        query = np.repeat(rows, counts)
+        query = np.repeat(unsure, counts)
         triangle = members[np.concatenate([np.asarray(f, dtype=np.int64) for f in found if f])]
         gap = np.linalg.norm(points[query] - centres[triangle], axis=1) - radii[triangle]
         keep = gap < best[query]

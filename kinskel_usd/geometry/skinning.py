@@ -87,7 +87,7 @@ def linear_blend_skinning(points, bind_transforms, pose_transforms, indices, wei
 
 
 def carried_weights(vertices, triangles, indices, weights, points, joint_count, *,
-                    max_influences=4):
+                    max_influences=4, within=0.0):
     """Weights for other points (clothes, eyes, hair cards) from the closest point of a
     skinned surface: the surface's weights there, interpolated across its triangle.
 
@@ -101,21 +101,24 @@ def carried_weights(vertices, triangles, indices, weights, points, joint_count, 
         In the surface's space and units.
     joint_count : int
     max_influences : int
+    within : float
+        For points on the surface (a finer mesh of it): a surface point this near is
+        taken (see :func:`~kinskel_usd.geometry.closest.closest_points`).
 
     Returns
     -------
     indices, weights : (n, max_influences) ndarrays
         Sorted by decreasing weight, rows summing to 1.
     """
-    triangle, barycentric, _ = closest_points(vertices, triangles, points)
-    dense = np.zeros((len(points), joint_count))
+    triangle, barycentric, _ = closest_points(vertices, triangles, points, within=within)
     corners = triangles[triangle]
     slots = indices.shape[1]
     rows = np.repeat(np.arange(len(points))[:, None], slots, axis=1)
-    for corner in range(3):
-        np.add.at(dense, (rows, indices[corners[:, corner]]),
-                  barycentric[:, corner:corner + 1] * weights[corners[:, corner]])
-    return top_influences(dense, max_influences)
+    cells = np.concatenate([(rows * joint_count + indices[corners[:, c]]).ravel() for c in range(3)])
+    values = np.concatenate([(barycentric[:, c:c + 1] * weights[corners[:, c]]).ravel()
+                             for c in range(3)])
+    dense = np.bincount(cells, weights=values, minlength=len(points) * joint_count)
+    return top_influences(dense.reshape(len(points), joint_count), max_influences)
 
 
 #: A part spans a joint inside it when at least this fraction of it lies on either side of

@@ -35,6 +35,10 @@ class Surface:
         Input units per normalised unit (the input's bounding-box diagonal).
     dropped_triangles : int
         Degenerate triangles removed.
+    carried : bool
+        The vertices are not the input's own (a simplified proxy of the body, or loose
+        shells left out, see :mod:`~kinskel_usd.geometry.proxy`): input points take their
+        weights by closest point, and ``point_vertex`` is empty.
     """
 
     vertices: np.ndarray
@@ -43,6 +47,7 @@ class Surface:
     centre: np.ndarray
     scale: float
     dropped_triangles: int = 0
+    carried: bool = False
 
     def to_input_units(self, positions):
         """Map normalised positions ``(..., 3)`` back to the input's units."""
@@ -82,8 +87,16 @@ def triangulate(face_counts, face_indices):
 
 def triangle_areas(vertices, triangles):
     """Area of each triangle, ``(t,)``."""
-    v = vertices[triangles]
-    return 0.5 * np.linalg.norm(np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]), axis=1)
+    a = vertices[triangles[:, 0]]
+    normal = np.cross(vertices[triangles[:, 1]] - a, vertices[triangles[:, 2]] - a)
+    return 0.5 * np.sqrt(np.einsum("ij,ij->i", normal, normal))
+
+
+def used_vertices(triangles, count):
+    """Sorted indices of the vertices (of ``count``) that some triangle uses."""
+    used = np.zeros(count, dtype=bool)
+    used[np.asarray(triangles).ravel()] = True
+    return np.flatnonzero(used)
 
 
 def prepare_surface(points, face_counts, face_indices, *, name="mesh"):

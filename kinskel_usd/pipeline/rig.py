@@ -1,7 +1,9 @@
 """The rig as stages: mesh + markers -> skeleton + skin weights.
 
     intake    mesh                                   -> Surface (triangles, welded, unit size)
-    markers   mesh, surface, given markers, up       -> Markers (the given ones, and proposals
+    proxy     surface                                -> Surface the rig is computed on: the body
+                                                        shells, simplified when big
+    markers   mesh, proxy, given markers, up         -> Markers (the given ones, and proposals
                                                         for the standard joints they leave out)
     roles     markers                                -> JointRoles (read from the names once)
     contract  surface                                -> Contraction (cached on disk)
@@ -10,8 +12,10 @@
                                                         parents), checked
     frames    place, tree                            -> (k, 4, 4) joint frames
     weights   surface, contract, tree, frames        -> SkinWeights per surface vertex
-    skeleton  mesh, markers, surface, tree, frames, weights -> MeshRig (input units, joints
-                                                        ordered parents first)
+    skeleton  mesh, markers, surface, proxy, tree, frames, weights -> MeshRig (input units,
+                                                        joints ordered parents first)
+
+The stages from ``markers`` on take the proxy as their surface.
 
 Every stage is a plain function of plain data (no USD, no timing, caching or warning
 capture: :func:`~kinskel_usd.pipeline.runner.run_stages` does those). Roles and sides are
@@ -24,7 +28,7 @@ give :func:`rig_mesh` other ``stages``, made with
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -38,6 +42,7 @@ from ..geometry.humanoid_tree import (attach_unplaced, named_link_gaps, named_pa
                                       tree_faults)
 from ..geometry.humanoid_roles import humanoid_roles
 from ..geometry.inside import InsideGrid
+from ..geometry.proxy import body_proxy
 from ..geometry.skeleton_graph import (cluster_links, connect_components, joint_clusters,
                                        joint_tree, root_joint)
 from ..geometry.skinning import carried_weights, parts_follow_one_bone, rigid_weights
@@ -49,6 +54,9 @@ from .proposal import complete_markers, marker_roles
 from .runner import Stage, recorded_warnings, run_stages
 from .stage_cache import StageCache
 
+#: Input points this near the proxy's surface (normalised units: 0.1 % of the diagonal, more
+#: than simplification moves the surface) take the first proxy point found that near.
+ON_THE_PROXY = 1e-3
 #: Unnamed markers from this many on are taken for a humanoid's (trunk and four limbs).
 MIN_INFERRED = 9
 
@@ -124,6 +132,24 @@ def intake(mesh, *, options):
     if surface.dropped_triangles:
         warnings.warn(f"{mesh.name}: dropped {surface.dropped_triangles} degenerate triangle(s)")
     return surface
+
+
+def proxy(surface, *, options):
+    """The surface the rig is computed on: the body shells (loose ones left out), simplified
+    when the body has many vertices (see :mod:`kinskel_usd.geometry.proxy`)."""
+    body = body_proxy(surface.vertices, surface.triangles)
+    if body.loose_shells:
+        warnings.warn(f"{body.loose_shells} loose shell(s) ({body.loose_area:.1%} of the surface: "
+                      "bits, a floor, a flat patch) follow the nearest body part")
+    if body.holes:
+        warnings.warn(f"the body's surface has {body.holes} hole(s); the rig goes on")
+    if body.non_manifold_edges:
+        warnings.warn(f"the body's surface has {body.non_manifold_edges} non-manifold edge(s); "
+                      "the rig goes on")
+    if not body.carried:
+        return surface
+    return replace(surface, vertices=body.vertices, triangles=body.triangles,
+                   point_vertex=np.zeros(0, dtype=np.int64), carried=True)
 
 
 def contract(surface, *, options, progress=None):
@@ -222,17 +248,29 @@ def leaf_lengths(vertices, labels, frames, parents):
     return lengths
 
 
-def skeleton(mesh, markers, surface, placement, joints, joint_frames_, skin, *, options):
+def skeleton(mesh, markers, surface, skin_surface, placement, joints, joint_frames_, skin, *,
+             options):
     """The skeleton in the input's units with its joints ordered parents first, and the
-    weights per input point."""
+    weights per input point (from the proxy's closest point where the rig was computed on
+    a proxy)."""
     order = joints.order
     new_index = np.empty(len(order), dtype=np.int64)
     new_index[order] = np.arange(len(order))
     parents = reindexed(joints.parents, order)
     world = joint_frames_[order].copy()
-    world[:, :3, 3] = surface.to_input_units(world[:, :3, 3])
+    world[:, :3, 3] = surface.to_input_units(world[:, :3, 3])  # the proxy shares the frame
     names = tuple(naming.unique_identifiers([markers.names[j] for j in order]))
     report = RigReport(mesh=mesh.name)
+    if skin_surface.carried:  # every input point from the proxy's closest point
+        indices, values = carried_weights(skin_surface.vertices, skin_surface.triangles,
+                                          skin.indices, skin.weights,
+                                          surface.to_normalised(mesh.points), len(order),
+                                          max_influences=skin.indices.shape[1],
+                                          within=ON_THE_PROXY)
+        per_point = SkinWeights(new_index[indices], values)
+    else:
+        per_point = SkinWeights(new_index[skin.indices[surface.point_vertex]],
+                                skin.weights[surface.point_vertex])
     report.joints = [
         {"name": names[i], "marker": markers.names[j],
          "parent": names[parents[i]] if parents[i] >= 0 else None,
@@ -240,26 +278,25 @@ def skeleton(mesh, markers, surface, placement, joints, joint_frames_, skin, *, 
          "source": markers.sources[j], "confidence": round(float(markers.confidence[j]), 3)}
         for i, j in enumerate(order)]
     return MeshRig(Skeleton(names, parents, world), tuple(markers.names[j] for j in order),
-                   SkinWeights(new_index[skin.indices[surface.point_vertex]],
-                               skin.weights[surface.point_vertex]),
-                   report, surface, SkinWeights(new_index[skin.indices], skin.weights))
+                   per_point, report, skin_surface, SkinWeights(new_index[skin.indices], skin.weights))
 
 
 #: The rig's stages, in order (see the module docstring).
 RIG_STAGES = (
     Stage("intake", intake, ("mesh",)),
-    Stage("markers", complete_markers, ("mesh", "intake", "given", "up"),
+    Stage("proxy", proxy, ("intake",)),
+    Stage("markers", complete_markers, ("mesh", "proxy", "given", "up"),
           option_fields=("propose", "front")),
     Stage("roles", marker_roles, ("markers",)),
-    Stage("contract", contract, ("intake",), option_fields=("contraction",), cached=True,
+    Stage("contract", contract, ("proxy",), option_fields=("contraction",), cached=True,
           reports_progress=True),
-    Stage("place", place, ("intake", "contract", "markers", "roles", "up"),
+    Stage("place", place, ("proxy", "contract", "markers", "roles", "up"),
           option_fields=("neighbours",)),
-    Stage("tree", tree, ("mesh", "intake", "contract", "place", "markers", "roles")),
+    Stage("tree", tree, ("mesh", "proxy", "contract", "place", "markers", "roles")),
     Stage("frames", frames, ("place", "tree")),
-    Stage("weights", weights, ("intake", "contract", "tree", "frames"),
+    Stage("weights", weights, ("proxy", "contract", "tree", "frames"),
           option_fields=("weights", "max_influences"), reports_progress=True),
-    Stage("skeleton", skeleton, ("mesh", "markers", "intake", "place", "tree", "frames",
+    Stage("skeleton", skeleton, ("mesh", "markers", "intake", "proxy", "place", "tree", "frames",
                                  "weights")),
 )
 

@@ -124,9 +124,9 @@ def test_the_rig_with_a_swapped_contraction_and_an_added_stage():
     with pytest.warns(UserWarning, match="contracted only to area ratio"):
         result = rig_mesh(mesh, markers, options=options, stages=stages)
     assert result.report.contraction["iterations"] <= 2
-    assert list(result.report.timings) == ["intake", "markers", "roles", "contract", "place",
-                                           "tree", "frames", "weights", "skeleton", "bones",
-                                           "result"]
+    assert list(result.report.timings) == ["intake", "proxy", "markers", "roles", "contract",
+                                           "place", "tree", "frames", "weights", "skeleton",
+                                           "bones", "result"]
     full = rig_mesh(mesh, markers, options=options)
     assert full.report.contraction["iterations"] > 2
     assert full.skeleton.names == result.skeleton.names

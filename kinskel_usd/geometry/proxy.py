@@ -1,0 +1,166 @@
+"""The body the rig is computed on: the scan's body shells, simplified when the scan is big.
+
+A scan brings more than the body: a floor disc under the feet, loose bits, a separate hair
+cap, and far more vertices than the body's shape needs. The rig's stages (contraction,
+placement, the tree, skin weights) run on a proxy:
+
+- **Body shells**: every connected shell but the loose ones — a shell holding less than
+  :data:`LOOSE_AREA` of the surface, or an open, flat one (a floor disc, a ground patch:
+  thinner than :data:`FLAT` of its size). A character made of parts (a robot, a mannequin)
+  keeps every part; the loose shells take the weights of the body where they are nearest,
+  like clothes.
+- **Simplified**: a body of more than :data:`PROXY_FROM` vertices is decimated to about
+  :data:`PROXY_VERTICES` by quadric edge collapse (``fast_simplification``, Garland and
+  Heckbert's error metric), enough for a body's joints and weights at any scan size; the
+  full mesh's points take their weights from the proxy's closest point, interpolated
+  across its triangle, so no seam shows.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .surface import edge_uses, triangle_areas, used_vertices
+
+#: Bodies with more vertices than this are computed on a proxy of PROXY_VERTICES.
+PROXY_FROM = 24_000
+PROXY_VERTICES = 16_000
+#: A shell with less than this share of the surface's area is loose.
+LOOSE_AREA = 0.002
+#: An open shell thinner than this share of its largest extent is flat (a floor, a plane).
+FLAT = 0.03
+
+
+@dataclass(frozen=True)
+class BodyProxy:
+    """The surface the rig is computed on.
+
+    Attributes
+    ----------
+    vertices : (v, 3) float64 ndarray
+    triangles : (t, 3) int64 ndarray
+    carried : bool
+        Whether the proxy differs from the full surface (simplified, or loose shells left
+        out): then the full surface's points take their weights from it by closest point.
+    loose_shells : int
+    loose_area : float
+        Share of the surface's area in loose shells.
+    holes : int
+        Open boundary loops of the body shells (edges used by one triangle).
+    non_manifold_edges : int
+        Edges of the body shells used by more than two triangles.
+    """
+
+    vertices: np.ndarray
+    triangles: np.ndarray
+    carried: bool = False
+    loose_shells: int = 0
+    loose_area: float = 0.0
+    holes: int = 0
+    non_manifold_edges: int = 0
+
+
+def body_proxy(vertices, triangles, *, proxy_from=PROXY_FROM, proxy_vertices=PROXY_VERTICES):
+    """The body shells of a surface, simplified when there are many vertices.
+
+    Parameters
+    ----------
+    vertices : (v, 3) float64 ndarray
+    triangles : (t, 3) int64 ndarray
+    proxy_from, proxy_vertices : int
+        Bodies with more than ``proxy_from`` vertices are simplified to about
+        ``proxy_vertices``.
+
+    Returns
+    -------
+    BodyProxy
+    """
+    vertices = np.asarray(vertices, dtype=np.float64)
+    triangles = np.asarray(triangles, dtype=np.int64)
+    edges, uses = edge_uses(triangles)
+    keep, loose, loose_area = _body_triangles(vertices, triangles, edges, uses)
+    body = triangles[keep]
+    if loose:
+        edges, uses = edge_uses(body)
+    holes = _boundary_loops(edges[uses == 1])
+    non_manifold = int((uses > 2).sum())
+    used = used_vertices(body, len(vertices))
+    carried = loose > 0
+    if len(used) > proxy_from:
+        points, faces = _simplified(vertices, body, proxy_vertices)
+        carried = True
+    else:
+        index = np.full(len(vertices), -1, dtype=np.int64)
+        index[used] = np.arange(len(used))
+        points, faces = vertices[used], index[body]
+        if not carried and len(used) < len(vertices):
+            carried = True  # vertices no triangle keeps
+    return BodyProxy(points, faces, bool(carried), loose, loose_area, holes, non_manifold)
+
+
+def _body_triangles(vertices, triangles, edges, uses):
+    """``(keep, loose shells, loose area share)``: the triangles of the body shells."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    n = len(vertices)
+    graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    part = connected_components(graph, directed=False)[1][triangles[:, 0]]
+    areas = triangle_areas(vertices, triangles)
+    total = float(areas.sum()) or 1.0
+    shells = np.unique(part)
+    if len(shells) == 1:
+        return np.ones(len(triangles), dtype=bool), 0, 0.0
+    share = np.bincount(part, weights=areas) / total
+    open_vertex = np.zeros(len(vertices), dtype=bool)
+    open_vertex[edges[uses == 1].ravel()] = True
+    loose = []
+    for shell in shells:
+        if share[shell] < LOOSE_AREA:
+            loose.append(shell)
+            continue
+        members = used_vertices(triangles[part == shell], len(vertices))
+        if not open_vertex[members].any():
+            continue
+        points = vertices[members] - vertices[members].mean(axis=0)
+        extents = np.linalg.svd(points, full_matrices=False, compute_uv=False) / np.sqrt(len(points))
+        if extents[-1] < FLAT * extents[0]:
+            loose.append(shell)
+    if len(loose) == len(shells):  # nothing but loose bits: keep them all as the body
+        return np.ones(len(triangles), dtype=bool), 0, 0.0
+    keep = ~np.isin(part, loose)
+    return keep, len(loose), float(share[loose].sum())
+
+
+def _boundary_loops(edges):
+    """How many closed loops a set of boundary edges makes (connected pieces)."""
+    if len(edges) == 0:
+        return 0
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    nodes, inverse = np.unique(edges.ravel(), return_inverse=True)
+    pairs = inverse.reshape(-1, 2)
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])),
+                       shape=(len(nodes), len(nodes)))
+    return int(connected_components(graph, directed=False)[0])
+
+
+def _simplified(vertices, triangles, target):
+    """Quadric edge-collapse decimation to about ``target`` vertices (``fast_simplification``)."""
+    import fast_simplification
+
+    used = used_vertices(triangles, len(vertices))
+    index = np.full(len(vertices), -1, dtype=np.int64)
+    index[used] = np.arange(len(used))
+    reduction = 1.0 - target / len(used)
+    points, faces = fast_simplification.simplify(vertices[used], index[triangles].astype(np.int32),
+                                                 target_reduction=reduction)
+    faces = np.asarray(faces, dtype=np.int64)
+    areas = triangle_areas(points, faces)
+    faces = faces[areas > 1e-12 * max(areas.mean(), 1e-300)]
+    kept = used_vertices(faces, len(points))
+    remap = np.full(len(points), -1, dtype=np.int64)
+    remap[kept] = np.arange(len(kept))
+    return np.asarray(points, dtype=np.float64)[kept], remap[faces]
