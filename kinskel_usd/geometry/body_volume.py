@@ -14,7 +14,7 @@ by the inverse square of the clearance, so that the path keeps to the middle of 
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage, sparse
+from scipy import sparse
 from scipy.sparse import csgraph
 from scipy.spatial import cKDTree
 
@@ -70,6 +70,8 @@ class BodyVolume:
     """
 
     def __init__(self, vertices, triangles, up):
+        from scipy import ndimage  # here: only proposals need it, and it is slow to import
+
         vertices = np.asarray(vertices, dtype=np.float64)
         self.height = float(np.ptp(vertices @ up))
         extent = np.ptp(vertices, axis=0)
@@ -148,6 +150,8 @@ def _one_body(shell):
     """The solid a voxelised surface encloses, gaps of a voxel closed (a mannequin's joints,
     a seam); wider gaps between parts (up to :data:`MAX_BRIDGE` voxels) only while the
     body is still in pieces, until the largest piece holds nearly every voxel."""
+    from scipy import ndimage
+
     ball = ndimage.generate_binary_structure(3, 3)
     for size in range(1, MAX_BRIDGE + 1):
         solid = ndimage.binary_fill_holes(ndimage.binary_closing(shell, ball, iterations=size))

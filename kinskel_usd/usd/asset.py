@@ -83,3 +83,29 @@ def build_asset(stage, root_name, parts, markers, *, up_axis, meters_per_unit):
     if markers is not None and len(markers):
         define_markers(stage, root.GetPath(), markers)
     return paths
+
+
+def move_markers(stage, markers, parent):
+    """Put the stage's marker prims at these world positions (``{joint: [x, y, z]}``),
+    authoring new ones under ``parent``/Markers for joints that have none."""
+    from .query import world_matrix
+    from .schema import is_marker
+
+    wanted = {str(k): np.asarray(v, dtype=np.float64) for k, v in markers.items()}
+    for prim in stage.Traverse():
+        if not is_marker(prim):
+            continue
+        name = prim.GetAttribute(JOINT_ATTR).Get() or prim.GetName()
+        if name not in wanted:
+            continue
+        parent_prim = prim.GetParent()
+        to_parent = (np.eye(4) if parent_prim.IsPseudoRoot()
+                     else np.linalg.inv(world_matrix(parent_prim)))
+        local = (to_parent @ np.append(wanted.pop(name), 1.0))[:3]
+        xform = UsdGeom.Xformable(prim)
+        xform.ClearXformOpOrder()
+        xform.AddTranslateOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(*local.tolist()))
+    if wanted:
+        from ..model import Markers
+
+        define_markers(stage, parent, Markers(tuple(wanted), np.array(list(wanted.values()))))

@@ -1,0 +1,61 @@
+"""What the viewer draws, read from any UsdSkel stage: the body mesh (world space, its
+skinning as authored), the skeleton's bind pose and each frame of its animation, the
+markers. Plain lists, ready to be sent as JSON."""
+from __future__ import annotations
+
+import numpy as np
+from pxr import Usd, UsdGeom, UsdSkel
+
+from ..geometry.surface import triangulate
+from .read import choose_mesh, read_markers, read_mesh
+
+
+def scene_of(stage, *, mesh=None):
+    """The drawable content of a stage as a dict (see the module docstring).
+
+    Keys: ``points`` (n, 3) and ``triangles`` (t, 3) of the body mesh in world space;
+    ``joints`` (names), ``parents``, ``bind`` (k, 4, 4 row-major, joint-to-world at bind
+    time); ``indices`` and ``weights`` (n, s) when the mesh is bound; ``frames`` (f, k, 4,
+    4) joint-to-world per frame of the animation (empty without one) and ``fps``;
+    ``markers`` {name: [x, y, z]}; ``up`` the stage's up axis letter.
+    """
+    prim, _ = choose_mesh(stage, mesh)
+    polygons, _ = read_mesh(prim)
+    triangles, _ = triangulate(polygons.face_counts, polygons.face_indices)
+    found = read_markers(stage)
+    out = {"points": polygons.points.tolist(), "triangles": triangles.tolist(),
+           "markers": {n: p.tolist() for n, p in zip(found.names, found.positions)},
+           "joints": [], "parents": [], "bind": [], "indices": [], "weights": [], "frames": [],
+           "fps": float(stage.GetFramesPerSecond() or 24.0), "up": UsdGeom.GetStageUpAxis(stage),
+           "mesh": str(prim.GetPath())}
+    cache = UsdSkel.Cache()
+    root = next((UsdSkel.Root(p) for p in Usd.PrimRange(stage.GetPseudoRoot())
+                 if p.IsA(UsdSkel.Root) and prim.GetPath().HasPrefix(p.GetPath())), None)
+    if root is None:
+        return out
+    cache.Populate(root, Usd.TraverseInstanceProxies())
+    binding = next(iter(cache.ComputeSkelBindings(root, Usd.TraverseInstanceProxies())), None)
+    if binding is None:
+        return out
+    skeleton = cache.GetSkelQuery(binding.GetSkeleton())
+    names = [str(j).split("/")[-1] for j in skeleton.GetJointOrder()]
+    topology = skeleton.GetTopology()
+    out["joints"] = names
+    out["parents"] = [int(topology.GetParent(i)) for i in range(len(names))]
+    bind = skeleton.GetSkeleton().GetBindTransformsAttr().Get()
+    skeleton_to_world = np.array(UsdGeom.Xformable(skeleton.GetPrim()).ComputeLocalToWorldTransform(
+        Usd.TimeCode.Default()))
+    out["bind"] = [(np.array(m) @ skeleton_to_world).T.tolist() for m in bind]
+    for target in binding.GetSkinningTargets():
+        if target.GetPrim().GetPath() == prim.GetPath():
+            indices, weights = target.ComputeJointInfluences()
+            size = target.GetNumInfluencesPerComponent()
+            out["indices"] = np.array(indices).reshape(-1, size).tolist()
+            out["weights"] = np.array(weights).reshape(-1, size).tolist()
+    animation = skeleton.GetAnimQuery()
+    if animation:
+        times = animation.GetJointTransformTimeSamples() or []
+        for time in times:
+            world = skeleton.ComputeJointWorldTransforms(UsdGeom.XformCache(time))
+            out["frames"].append([np.array(m).T.tolist() for m in world])
+    return out

@@ -1,0 +1,207 @@
+// kinskel view: the file's mesh skinned on the GPU, its bones, markers and animation.
+import * as THREE from "three";
+import { OrbitControls } from "/three/OrbitControls.js";
+
+const view = document.getElementById("view");
+const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+renderer.setPixelRatio(window.devicePixelRatio);
+view.appendChild(renderer.domElement);
+const scene = new THREE.Scene();
+scene.background = new THREE.Color(0x30353d);
+const camera = new THREE.PerspectiveCamera(35, 1, 0.001, 1e6);
+const controls = new OrbitControls(camera, renderer.domElement);
+scene.add(new THREE.HemisphereLight(0xffffff, 0x444455, 2.2));
+const sun = new THREE.DirectionalLight(0xffffff, 1.5);
+sun.position.set(1, 2, 3);
+scene.add(sun);
+
+const state = { drawn: false, data: null, frame: 0, playing: true, picked: null, markers: {},
+                sources: {}, mesh: null, bones: [], lines: null, dots: {}, height: 1 };
+const message = (text) => { document.getElementById("message").textContent = text || ""; };
+const matrix = (rows) => new THREE.Matrix4().set(...rows.flat());
+
+async function call(path, body) {
+  const response = await fetch(path, body ? { method: "POST", body: JSON.stringify(body),
+                                              headers: { "Content-Type": "application/json" } } : {});
+  const reply = await response.json();
+  if (!response.ok) throw new Error(reply.error || response.statusText);
+  return reply;
+}
+
+function build(data) {
+  if (state.mesh) { scene.remove(state.mesh); scene.remove(state.lines); }
+  Object.values(state.dots).forEach((dot) => scene.remove(dot));
+  state.data = data;
+  const geometry = new THREE.BufferGeometry();
+  geometry.setAttribute("position", new THREE.Float32BufferAttribute(data.points.flat(), 3));
+  geometry.setIndex(data.triangles.flat());
+  geometry.computeVertexNormals();
+  const material = new THREE.MeshStandardMaterial({ color: 0xc8b8a8, roughness: 0.8, side: THREE.DoubleSide });
+  const skinned = data.joints.length > 0 && data.weights.length === data.points.length;
+  if (skinned) {
+    const index = [], weight = [];
+    data.indices.forEach((row, i) => {
+      for (let k = 0; k < 4; k++) { index.push(row[k] ?? 0); weight.push(data.weights[i][k] ?? 0); }
+    });
+    geometry.setAttribute("skinIndex", new THREE.Uint16BufferAttribute(index, 4));
+    geometry.setAttribute("skinWeight", new THREE.Float32BufferAttribute(weight, 4));
+    const root = new THREE.Group();
+    state.bones = data.joints.map(() => { const b = new THREE.Bone(); b.matrixAutoUpdate = false; root.add(b); return b; });
+    const inverses = data.bind.map((rows) => matrix(rows).invert());
+    state.mesh = new THREE.SkinnedMesh(geometry, material);
+    state.mesh.add(root);
+    state.mesh.bind(new THREE.Skeleton(state.bones, inverses), new THREE.Matrix4());
+  } else {
+    state.mesh = new THREE.Mesh(geometry, material);
+    state.bones = [];
+  }
+  scene.add(state.mesh);
+  state.lines = new THREE.LineSegments(new THREE.BufferGeometry(),
+                                       new THREE.LineBasicMaterial({ color: 0xffd166, depthTest: false }));
+  state.lines.renderOrder = 2;
+  scene.add(state.lines);
+  geometry.computeBoundingBox();
+  const box = geometry.boundingBox, size = box.getSize(new THREE.Vector3()), centre = box.getCenter(new THREE.Vector3());
+  state.height = Math.max(size.x, size.y, size.z);
+  const up = data.up === "Z" ? new THREE.Vector3(0, 0, 1) : new THREE.Vector3(0, 1, 0);
+  camera.up.copy(up);
+  if (!state.drawn) {
+    const away = data.up === "Z" ? new THREE.Vector3(0, -1, 0) : new THREE.Vector3(0, 0, 1);
+    camera.position.copy(centre).addScaledVector(away, 2.6 * state.height);
+    controls.target.copy(centre);
+  }
+  state.markers = Object.fromEntries(Object.entries(data.markers).map(([n, p]) => [n, p.slice()]));
+  Object.keys(state.markers).forEach((name) => dot(name));
+  const scrub = document.getElementById("scrub");
+  scrub.max = Math.max(data.frames.length - 1, 0);
+  state.frame = 0;
+  state.playing = data.frames.length > 1;
+  document.getElementById("play").textContent = state.playing ? "Pause" : "Play";
+  document.getElementById("file").textContent = data.file || "";
+  list();
+  pose();
+}
+
+function dot(name) {
+  if (!state.dots[name]) {
+    const sphere = new THREE.Mesh(new THREE.SphereGeometry(0.008 * state.height, 12, 8),
+                                  new THREE.MeshBasicMaterial({ color: 0x4cc9f0, depthTest: false }));
+    sphere.renderOrder = 3;
+    state.dots[name] = sphere;
+  }
+  state.dots[name].position.fromArray(state.markers[name]);
+  scene.add(state.dots[name]);
+}
+
+function list() {
+  const box = document.getElementById("markers");
+  box.innerHTML = "";
+  Object.keys(state.markers).forEach((name) => {
+    const row = document.createElement("div");
+    row.className = "marker" + (name === state.picked ? " picked" : "");
+    row.textContent = name;
+    row.onclick = () => { state.picked = name; list(); };
+    box.appendChild(row);
+  });
+}
+
+function jointMatrices() {
+  const data = state.data;
+  return data.frames.length ? data.frames[Math.min(state.frame, data.frames.length - 1)] : data.bind;
+}
+
+function pose() {
+  const data = state.data;
+  if (!data || !data.joints.length) return;
+  const now = jointMatrices().map(matrix);
+  state.bones.forEach((bone, j) => { bone.matrix.copy(now[j]); });
+  const ends = [];
+  data.parents.forEach((p, j) => {
+    if (p < 0) return;
+    const a = new THREE.Vector3().setFromMatrixPosition(now[p]);
+    const b = new THREE.Vector3().setFromMatrixPosition(now[j]);
+    ends.push(a.x, a.y, a.z, b.x, b.y, b.z);
+  });
+  state.lines.geometry.setAttribute("position", new THREE.Float32BufferAttribute(ends, 3));
+  document.getElementById("scrub").value = state.frame;
+  document.getElementById("frame").textContent = data.frames.length
+    ? `frame ${state.frame + 1} of ${data.frames.length} at ${data.fps} fps` : "no animation";
+}
+
+function resize() {
+  const w = view.clientWidth, h = view.clientHeight;
+  renderer.setSize(w, h);
+  camera.aspect = w / h;
+  camera.updateProjectionMatrix();
+}
+window.addEventListener("resize", resize);
+
+let last = performance.now(), clock = 0;
+function tick(now) {
+  requestAnimationFrame(tick);
+  const data = state.data;
+  if (data && state.playing && data.frames.length > 1) {
+    clock += (now - last) / 1000;
+    const step = Math.floor(clock * data.fps);
+    if (step > 0) { clock -= step / data.fps; state.frame = (state.frame + step) % data.frames.length; pose(); }
+  }
+  last = now;
+  controls.update();
+  renderer.render(scene, camera);
+  if (data) state.drawn = true;
+}
+
+renderer.domElement.addEventListener("click", (event) => {
+  if (!state.picked || !state.mesh) return;
+  const rect = renderer.domElement.getBoundingClientRect();
+  const pointer = new THREE.Vector2(((event.clientX - rect.left) / rect.width) * 2 - 1,
+                                    -((event.clientY - rect.top) / rect.height) * 2 + 1);
+  const ray = new THREE.Raycaster();
+  ray.setFromCamera(pointer, camera);
+  const hit = ray.intersectObject(state.mesh, false)[0];
+  if (!hit) return;
+  state.markers[state.picked] = hit.point.toArray();
+  dot(state.picked);
+  message(`${state.picked} placed`);
+});
+
+document.getElementById("play").onclick = () => {
+  state.playing = !state.playing;
+  document.getElementById("play").textContent = state.playing ? "Pause" : "Play";
+};
+document.getElementById("scrub").oninput = (event) => { state.playing = false; state.frame = +event.target.value; pose(); };
+document.getElementById("rig").onclick = async () => {
+  message("rigging …");
+  try { const data = await call("/api/rig", { markers: state.markers }); build(data); message(data.warnings.join("\n") || "rigged"); }
+  catch (error) { message(error.message); }
+};
+document.getElementById("save").onclick = async () => {
+  try { const reply = await call("/api/save", { name: document.getElementById("name").value }); message(`saved ${reply.saved}`); }
+  catch (error) { message(error.message); }
+};
+
+window.kinskel = {
+  state() {
+    const data = state.data || { joints: [], parents: [], bind: [], frames: [] };
+    const position = (rows) => [rows[0][3], rows[1][3], rows[2][3]];
+    const posed = data.joints.length ? jointMatrices() : [];
+    return JSON.stringify({
+      drawn: state.drawn, markers: state.markers,
+      joints: Object.fromEntries(data.joints.map((n, j) => [n, position(data.bind[j])])),
+      posed: Object.fromEntries(data.joints.map((n, j) => [n, position(posed[j])])),
+      parents: Object.fromEntries(data.joints.map((n, j) => [n, data.parents[j] >= 0 ? data.joints[data.parents[j]] : null])),
+      frame: state.frame, frames: data.frames.length,
+    });
+  },
+  project(point) {  // CSS pixels in the window of a world point, for tests and scripts
+    const p = new THREE.Vector3(...point).project(camera);
+    const rect = renderer.domElement.getBoundingClientRect();
+    return [rect.left + (p.x + 1) / 2 * rect.width, rect.top + (1 - p.y) / 2 * rect.height];
+  },
+  pick(name) { state.picked = name; list(); },
+  pause() { state.playing = false; state.frame = 0; pose(); },
+};
+
+resize();
+requestAnimationFrame(tick);
+call("/api/scene").then(build).catch((error) => message(error.message));
