@@ -62,6 +62,36 @@ class ViewerState:
             result = rig(self.stage)
         return {"warnings": result.warnings, **self.scene()}
 
+    def propose(self, markers):
+        """The markers with the missing ones of the 19 standard joints proposed from the mesh."""
+        from ..proposing import propose_markers
+
+        with self.lock:
+            found = propose_markers(self.stage, markers=markers or None)
+        return {"markers": {n: p.tolist() for n, p in zip(found.names, found.positions)},
+                "sources": dict(zip(found.names, found.sources))}
+
+    def motions(self):
+        """BVH files in the opened file's folder (and below it)."""
+        return sorted(str(p.relative_to(self.folder)) for p in self.folder.rglob("*.bvh")
+                      if self.folder in p.resolve().parents)
+
+    def retarget(self, name, text=None):
+        """Put a BVH from the folder (or uploaded as ``text``) on the rig the page shows."""
+        from ..animation import retarget
+        from ..motion.bvh import parse_bvh
+
+        with self.lock:
+            if text is not None:
+                motion = parse_bvh(text, name=name or "upload.bvh")
+            else:
+                file = (self.folder / name).resolve()
+                if self.folder not in file.parents or not file.is_file():
+                    raise ValueError(f"{name!r} is not a file in the opened file's folder")
+                motion = str(file)
+            result = retarget(self.stage, motion)
+        return {"warnings": result.warnings, **self.scene()}
+
     def save(self, name):
         """Write what the page shows to ``name`` in the opened file's folder."""
         from ..usd.output import check_output_path, save_layer
@@ -122,6 +152,8 @@ def make_server(path, port=0, token=None):
                 if not file.is_file() or STATIC not in file.parents:
                     return self._error(HTTPStatus.NOT_FOUND, "no such file")
                 return self._send(HTTPStatus.OK, file.read_bytes(), _TYPES.get(file.suffix, "text/plain"))
+            if route == "/api/motions":
+                return self._send(HTTPStatus.OK, {"motions": state.motions()})
             if route == "/api/scene":
                 try:
                     return self._send(HTTPStatus.OK, {"file": state.path.name, **state.scene()})
@@ -155,6 +187,11 @@ def make_server(path, port=0, token=None):
                     return self._send(HTTPStatus.OK, state.rig(body.get("markers") or {}))
                 if url.path == "/api/save":
                     return self._send(HTTPStatus.OK, state.save(str(body.get("name", ""))))
+                if url.path == "/api/propose":
+                    return self._send(HTTPStatus.OK, state.propose(body.get("markers") or {}))
+                if url.path == "/api/retarget":
+                    return self._send(HTTPStatus.OK, state.retarget(str(body.get("name", "")),
+                                                                    body.get("bvh")))
             except Exception as error:  # noqa: BLE001 - a bad request is a message, not a crash
                 message = " ".join(str(error).split()) or type(error).__name__
                 return self._error(HTTPStatus.BAD_REQUEST, message)

@@ -71,6 +71,8 @@ function build(data) {
     controls.target.copy(centre);
   }
   state.markers = Object.fromEntries(Object.entries(data.markers).map(([n, p]) => [n, p.slice()]));
+  const weights = document.getElementById("weights");
+  weights.innerHTML = '<option value="">(none)</option>' + data.joints.map((n, j) => `<option value="${j}">${n}</option>`).join("");
   Object.keys(state.markers).forEach((name) => dot(name));
   const scrub = document.getElementById("scrub");
   scrub.max = Math.max(data.frames.length - 1, 0);
@@ -93,16 +95,35 @@ function dot(name) {
   scene.add(state.dots[name]);
 }
 
-function list() {
+const STANDARD = ["Hips", "Spine", "Spine1", "Neck", "Head"].concat(...["Left", "Right"].map(
+  (side) => ["Arm", "ForeArm", "Hand", "UpLeg", "Leg", "Foot", "ToeBase"].map((part) => side + part)));
+
+function list() {  // the checklist: placed (by the user or proposed) and missing markers
   const box = document.getElementById("markers");
   box.innerHTML = "";
-  Object.keys(state.markers).forEach((name) => {
+  const names = Object.keys(state.markers).concat(STANDARD.filter((n) => !(n in state.markers)));
+  names.forEach((name) => {
     const row = document.createElement("div");
-    row.className = "marker" + (name === state.picked ? " picked" : "");
-    row.textContent = name;
+    const placed = name in state.markers;
+    row.className = "marker" + (name === state.picked ? " picked" : "") + (state.sources[name] === "auto" ? " auto" : "");
+    row.textContent = (placed ? "✓ " : "· ") + name + (state.sources[name] === "auto" ? " (proposed)" : placed ? "" : " (missing)");
     row.onclick = () => { state.picked = name; list(); };
     box.appendChild(row);
   });
+}
+
+function showWeights(joint) {  // the joint's weight of every vertex as colours
+  const data = state.data, geometry = state.mesh.geometry;
+  if (joint === "" || !data.weights.length) { state.mesh.material.vertexColors = false; state.mesh.material.needsUpdate = true; return; }
+  const colours = new Float32Array(data.points.length * 3);
+  data.indices.forEach((row, i) => {
+    let w = 0;
+    row.forEach((j, k) => { if (j === +joint) w += data.weights[i][k]; });
+    colours.set([0.2 + 0.8 * w, 0.25 + 0.5 * (1 - Math.abs(2 * w - 1)), 0.9 - 0.8 * w], 3 * i);
+  });
+  geometry.setAttribute("color", new THREE.BufferAttribute(colours, 3));
+  state.mesh.material.vertexColors = true;
+  state.mesh.material.needsUpdate = true;
 }
 
 function jointMatrices() {
@@ -170,6 +191,43 @@ document.getElementById("play").onclick = () => {
   document.getElementById("play").textContent = state.playing ? "Pause" : "Play";
 };
 document.getElementById("scrub").oninput = (event) => { state.playing = false; state.frame = +event.target.value; pose(); };
+document.getElementById("weights").onchange = (event) => showWeights(event.target.value);
+document.getElementById("mirror").onclick = () => {
+  const name = state.picked;
+  if (!name || !(name in state.markers)) return;
+  const twin = name.startsWith("Left") ? "Right" + name.slice(4) : name.startsWith("Right") ? "Left" + name.slice(5) : null;
+  if (!twin) return;
+  const midline = state.markers.Hips ? state.markers.Hips[0] : 0;  // mirrored across x = the hips'
+  const p = state.markers[name].slice();
+  p[0] = 2 * midline - p[0];
+  state.markers[twin] = p;
+  dot(twin); list(); message(`${twin} mirrored from ${name}`);
+};
+document.getElementById("delete").onclick = () => {
+  const name = state.picked;
+  if (!name || !(name in state.markers)) return;
+  delete state.markers[name];
+  if (state.dots[name]) scene.remove(state.dots[name]);
+  list();
+};
+document.getElementById("propose").onclick = async () => {
+  try {
+    const reply = await call("/api/propose", { markers: state.markers });
+    state.markers = reply.markers; state.sources = reply.sources;
+    Object.keys(state.markers).forEach((name) => dot(name)); list(); message("proposed");
+  } catch (error) { message(error.message); }
+};
+document.getElementById("retarget").onclick = async () => {
+  const file = document.getElementById("upload").files[0];
+  try {
+    const body = file ? { name: file.name, bvh: await file.text() } : { name: document.getElementById("motions").value };
+    const data = await call("/api/retarget", body);
+    build(data); message(data.warnings.join("\n") || "retargeted");
+  } catch (error) { message(error.message); }
+};
+call("/api/motions").then((reply) => {
+  document.getElementById("motions").innerHTML = reply.motions.map((m) => `<option>${m}</option>`).join("");
+}).catch(() => {});
 document.getElementById("rig").onclick = async () => {
   message("rigging …");
   try { const data = await call("/api/rig", { markers: state.markers }); build(data); message(data.warnings.join("\n") || "rigged"); }

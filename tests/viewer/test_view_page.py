@@ -204,3 +204,36 @@ def test_the_server_lets_in_only_its_token_and_its_folder(files, tmp_path):
         assert _get(url, f"/api/scene?token={token}")[0] == 200  # still serving
     finally:
         server.shutdown()
+
+
+def test_propose_a_deleted_marker_rig_and_retarget_a_clip_from_the_folder(browser, files, tmp_path):
+    from selenium.webdriver.common.by import By
+
+    demo, humanoid = files
+    folder = tmp_path / "asset"
+    folder.mkdir()
+    shutil.copy(humanoid, folder / "humanoid.usda")
+    shutil.copy(demo.parent / "walk.bvh", folder / "walk.bvh")
+    server, url = _serve(folder / "humanoid.usda")
+    try:
+        browser.get(url)
+        _state(browser)
+        browser.execute_script("window.kinskel.pick('LeftLeg')")
+        browser.find_element(By.ID, "delete").click()
+        assert "LeftLeg" not in _state(browser)["markers"]
+        browser.find_element(By.ID, "propose").click()
+        end = time.time() + 60
+        while time.time() < end and "LeftLeg" not in _state(browser)["markers"]:
+            time.sleep(0.3)
+        assert "LeftLeg" in _state(browser)["markers"]
+        assert "(proposed)" in browser.find_element(By.ID, "markers").text
+        browser.find_element(By.ID, "rig").click()
+        while time.time() < end and not _state(browser)["joints"]:
+            time.sleep(0.3)
+        assert len(_state(browser)["joints"]) == 19
+        browser.find_element(By.ID, "retarget").click()  # walk.bvh, the folder's only clip
+        while time.time() < end and _state(browser)["frames"] < 2:
+            time.sleep(0.3)
+        assert _state(browser)["frames"] > 100
+    finally:
+        server.shutdown()
