@@ -348,7 +348,8 @@ def _confidence(positions, feature, known, ends, height):
     mirrored = positions - 2.0 * np.outer((positions - mid) @ ends.left, ends.left)
     confidence = feature.copy()
     for k, (role, side) in enumerate(PROPOSED):
-        if side != CENTRE:
+        if side != CENTRE and PROPOSED.index((role, -side)) not in known:
+            # (a known twin is a marker on the skin, not a joint inside: no comparison)
             twin = PROPOSED.index((role, -side))
             asymmetry = np.linalg.norm(positions[k] - mirrored[twin]) / height
             confidence[k] *= float(np.clip(1.0 - asymmetry / ASYMMETRY_SCALE, 0.0, 1.0))
