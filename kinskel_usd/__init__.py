@@ -16,6 +16,7 @@ _EXPORTS = {
     **{name: ".animation" for name in ("retarget", "retarget_file", "animate_file", "pose_file",
                                        "demo")},
     **{name: ".proposing" for name in ("propose_markers", "propose_markers_file")},
+    "batch": ".batch_run",
     **{name: ".results" for name in ("RigResult", "MarkersResult", "RetargetResult",
                                      "AnimateResult", "ImportResult", "PoseResult",
                                      "DemoResult")},

@@ -151,6 +151,7 @@ def retarget_file(rigged_path, motion_path, output_path, *, joint_map=None, fps=
     -------
     RetargetResult
     """
+    from .files import inputs_digest
     from .usd.output import output_stage, save_output
 
     stage = output_stage(rigged_path, output_path, inputs=[rigged_path, motion_path],
@@ -158,7 +159,11 @@ def retarget_file(rigged_path, motion_path, output_path, *, joint_map=None, fps=
     result = retarget(stage, motion_path, joint_map=joint_map, fps=fps, in_place=in_place,
                       skeleton=skeleton, foot_fix=foot_fix, progress=progress,
                       source_up=source_up, source_units=source_units, force=force)
-    save_output(stage, rigged_path, output_path, layer)
+    digest = inputs_digest("retarget", [rigged_path, motion_path, joint_map],
+                           {"fps": fps, "in_place": in_place, "skeleton": skeleton,
+                            "foot_fix": foot_fix, "source_up": source_up,
+                            "source_units": source_units, "force": force, "layer": layer})
+    save_output(stage, rigged_path, output_path, layer, digest=digest)
     result.report.update({"input": str(rigged_path), "motion": str(motion_path),
                           "output": str(output_path)})
     if report_path:

@@ -90,6 +90,10 @@ def rig(stage, *, markers=None, mesh=None, options=None, progress=None, up=None)
                      str(paths.mesh), report=report_dict, warnings=list(caught))
 
 
+#: The RigOptions fields that change a rig (not where the cache is, or whether it is used).
+RESULT_OPTIONS = ("contraction", "neighbours", "weights", "max_influences", "propose", "front")
+
+
 def _markers(markers):
     if isinstance(markers, Markers):
         return markers
@@ -113,6 +117,7 @@ def rig_file(input_path, output_path, *, markers=None, mesh=None, report_path=No
     -------
     RigResult
     """
+    from .files import inputs_digest
     from .usd.output import output_stage, save_output
 
     started = time.perf_counter()
@@ -120,7 +125,11 @@ def rig_file(input_path, output_path, *, markers=None, mesh=None, report_path=No
     opened = time.perf_counter() - started
     result = rig(stage, markers=markers, mesh=mesh, options=options, progress=progress, up=up)
     started = time.perf_counter()
-    save_output(stage, input_path, output_path, layer)
+    settings = {f: getattr(options or RigOptions(), f) for f in RESULT_OPTIONS}
+    digest = inputs_digest("rig", [input_path, markers if not isinstance(markers, Markers) else
+                                   {"names": markers.names, "positions": markers.positions.tolist()}],
+                           {**settings, "mesh": mesh, "up": up, "layer": layer})
+    save_output(stage, input_path, output_path, layer, digest=digest)
     result.report["timings_s"]["open"] = round(opened, 4)
     result.report["timings_s"]["save"] = round(time.perf_counter() - started, 4)
     result.report["input"], result.report["output"] = str(input_path), str(output_path)

@@ -41,3 +41,34 @@ def write_text(path, text):
     """Write text to ``path`` atomically (UTF-8)."""
     with replacing(path) as temporary:
         Path(temporary).write_text(text, encoding="utf-8")
+
+
+def inputs_digest(kind, sources, settings):
+    """A digest of what makes an output: the verb, its input files' bytes (or values given
+    in their place), the settings that change the result, and kinskel's version. An output
+    records it (see :func:`kinskel_usd.usd.output.save_output`); the same digest means the
+    output would come out the same, so a batch rerun can skip it.
+
+    Parameters
+    ----------
+    kind : str
+    sources : sequence of str, Path, mapping or None
+        Files (by their bytes) or values (by their JSON).
+    settings : mapping
+        JSON-able settings.
+    """
+    import hashlib
+    import json
+
+    from . import __version__
+
+    digest = hashlib.sha256(f"kinskel {__version__} {kind}".encode())
+    for source in sources:
+        if isinstance(source, (str, Path)) and Path(source).is_file():
+            digest.update(b"file")
+            digest.update(Path(source).read_bytes())
+        else:
+            digest.update(json.dumps(source, sort_keys=True, default=repr).encode())
+    digest.update(json.dumps(settings, sort_keys=True, default=repr).encode())
+    return digest.hexdigest()
+

@@ -11,13 +11,15 @@ import sys
 import traceback
 import warnings
 
-from . import (animate_command, demo_command, import_command, markers_command, pose_command,
+from . import (animate_command, batch_command, demo_command, import_command, markers_command,
+               pose_command,
                preview_command, retarget_command, rig_command, sample_command,
                validate_command, view_command)
 
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
 COMMANDS = (demo_command, import_command, markers_command, rig_command, retarget_command, animate_command,
-            pose_command, preview_command, validate_command, sample_command, view_command)
+            pose_command, preview_command, validate_command, sample_command, view_command,
+            batch_command)
 
 
 class _Parser(argparse.ArgumentParser):

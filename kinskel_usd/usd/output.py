@@ -123,11 +123,39 @@ def output_stage(input_path, output_path, *, inputs=None, overwrite=False, layer
     return stage_to_write(input_path, output_path, layer)
 
 
-def save_output(stage, input_path, output_path, layer=False):
+#: The key of the inputs' digest in an output's customLayerData.
+DIGEST_KEY = "kinskel:inputs"
+
+
+def save_output(stage, input_path, output_path, layer=False, digest=None):
     """Write the stage's root layer to ``output_path`` atomically, a ``layer`` output's
-    sublayer path made relative to it."""
+    sublayer path made relative to it, the ``digest`` of its inputs (see
+    :func:`kinskel_usd.files.inputs_digest`) in its customLayerData."""
     point_sublayer(stage, input_path, output_path, layer)
+    if digest:
+        data = dict(stage.GetRootLayer().customLayerData)
+        data[DIGEST_KEY] = digest
+        stage.GetRootLayer().customLayerData = data
     save_layer(stage.GetRootLayer(), output_path)
+
+
+def recorded_digest(path):
+    """The inputs' digest an output recorded, or None (no file, or none recorded)."""
+    import re
+
+    path = Path(path)
+    if not path.is_file():
+        return None
+    if path.suffix.lower() == ".usda":  # the layer's metadata comes first: read only that
+        with open(path, "rb") as stream:
+            head = stream.read(1 << 16).decode("utf-8", errors="replace")
+        found = re.search(r'"%s"\s*=\s*"([0-9a-f]{64})"' % re.escape(DIGEST_KEY), head)
+        return found.group(1) if found else None
+    try:
+        layer = Sdf.Layer.OpenAsAnonymous(str(path))
+    except Tf.ErrorException:
+        return None
+    return (layer.customLayerData or {}).get(DIGEST_KEY) if layer else None
 
 
 def copy_as(input_path, output_path):

@@ -1,0 +1,171 @@
+"""Running a batch: local worker processes, or a Dask distributed cluster.
+
+Rigs go first; each character's retargets are sent once its rig is back. A worker that
+dies (killed, out of memory) takes its items with it: they are sent again, up to
+``retries`` times, then reported failed. ``OUTDIR/batch.json`` reports every item: inputs,
+output, status, the reason of a failure, time, warnings and retries.
+"""
+from __future__ import annotations
+
+import json
+import os
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
+
+from .batch_items import attempts, attempts_file, commands, plan, run_item
+from .errors import BadInputError
+from .files import write_text
+
+
+def batch(manifest, outdir, *, scheduler=None, jobs=None, retries=2, force=False,
+          emit_commands=None, progress=None):
+    """Rig every character of a manifest and put every motion on each.
+
+    Parameters
+    ----------
+    manifest : str or Path
+        JSON or TOML (see :mod:`kinskel_usd.batch_items`).
+    outdir : str or Path
+    scheduler : str, optional
+        ``tcp://HOST:PORT`` of a Dask scheduler (the ``dask`` extra); default local worker
+        processes.
+    jobs : int, optional
+        Local worker processes; default the machine's cores.
+    retries : int
+        Times an item whose worker died is sent again.
+    force : bool
+        Redo items whose outputs are up to date.
+    emit_commands : str or Path, optional
+        Write one ``kinskel`` command per line, in dependency order, instead of running.
+    progress : callable(report of one item, done count, total), optional
+
+    Returns
+    -------
+    dict
+        The report written to ``OUTDIR/batch.json``.
+
+    Raises
+    ------
+    BadInputError
+        A manifest that cannot be read.
+    """
+    outdir = Path(outdir)
+    items = plan(manifest, outdir)
+    if emit_commands:  # the output folders made now, so that every command runs as it is
+        for item in items:
+            Path(item["output"]).parent.mkdir(parents=True, exist_ok=True)
+        write_text(emit_commands, "\n".join(commands(items)) + "\n")
+        return {"manifest": str(manifest), "commands": str(emit_commands), "items": len(items)}
+    outdir.mkdir(parents=True, exist_ok=True)
+    started = time.perf_counter()
+    if scheduler:
+        results = _on_dask(items, scheduler, retries, force, progress)
+    else:
+        results = _on_processes(items, jobs or os.cpu_count() or 1, retries, force, progress)
+    reports = []
+    for item in items:
+        result = results.get(item["id"]) or {"id": item["id"], "status": "failed",
+                                             "reason": "not run (the batch was stopped)"}
+        inputs = [item["input"]] + ([item["motion"]] if item["kind"] == "retarget" else []) + \
+            ([item["markers"]] if item.get("markers") else [])
+        reports.append({**result, "inputs": inputs, "output": item["output"],
+                        "retries": max(attempts(item) - 1, 0)})
+    counts = {s: sum(r["status"] == s for r in reports) for s in ("done", "skipped", "failed")}
+    report = {"manifest": str(Path(manifest).resolve()), "outdir": str(outdir.resolve()),
+              "executor": scheduler or f"{jobs or os.cpu_count()} local processes",
+              "seconds": round(time.perf_counter() - started, 3), **counts, "items": reports}
+    write_text(outdir / "batch.json", json.dumps(report, indent=2) + "\n")
+    return report
+
+
+def _reset_attempts(items):
+    for item in items:
+        attempts_file(item).unlink(missing_ok=True)
+
+
+def _on_processes(items, jobs, retries, force, progress):
+    """Items on a pool of worker processes; a broken pool (a worker died) is replaced and
+    its unfinished items sent again."""
+    import multiprocessing
+
+    _reset_attempts(items)
+    by_id = {item["id"]: item for item in items}
+    waiting = [i for i in items if i["kind"] == "rig"]
+    later = {}
+    for item in items:
+        if item["kind"] == "retarget":
+            later.setdefault(item["after"], []).append(item)
+    results, tries = {}, {}
+    context = multiprocessing.get_context("spawn")
+    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=context)
+    running = {}
+    try:
+        while waiting or running:
+            while waiting:
+                item = waiting.pop(0)
+                after = results.get(item.get("after")) if item.get("after") else None
+                running[pool.submit(run_item, item, force, after)] = item["id"]
+            done, _ = wait(running, return_when=FIRST_COMPLETED)
+            broken = False
+            for future in done:
+                key = running.pop(future)
+                try:
+                    results[key] = future.result()
+                except BrokenProcessPool:
+                    broken = True
+                    tries[key] = tries.get(key, 0) + 1
+                    if tries[key] > retries:
+                        results[key] = {"id": key, "status": "failed",
+                                        "reason": f"its worker died {tries[key]} times"}
+                    else:
+                        waiting.append(by_id[key])
+                    continue
+                if progress:
+                    progress(results[key], len(results), len(items))
+                waiting.extend(later.pop(key, []))
+            if broken:
+                for future, key in list(running.items()):  # the pool is gone: all of them
+                    running.pop(future)
+                    tries[key] = tries.get(key, 0) + 1
+                    waiting.append(by_id[key])
+                pool.shutdown(wait=False, cancel_futures=True)
+                pool = ProcessPoolExecutor(max_workers=jobs, mp_context=context)
+    except KeyboardInterrupt:
+        pool.shutdown(wait=True, cancel_futures=True)  # running items finish atomically
+        raise
+    pool.shutdown(wait=True)
+    return results
+
+
+def _on_dask(items, scheduler, retries, force, progress):
+    """Items on a Dask distributed cluster: the scheduler sends an item again when its
+    worker dies (up to ``retries`` times more, through ``allowed-failures``)."""
+    try:
+        import dask
+        from distributed import Client, as_completed
+    except ImportError:
+        raise BadInputError("--scheduler needs Dask: pip install 'kinskel_usd[dask]'") from None
+    _reset_attempts(items)
+    with dask.config.set({"distributed.scheduler.allowed-failures": retries}):
+        client = Client(scheduler, timeout="30s")
+    try:
+        futures = {}
+        for item in items:
+            after = futures.get(item.get("after")) if item.get("after") else None
+            futures[item["id"]] = client.submit(run_item, item, force, after, pure=False,
+                                                key=f"kinskel-{item['id']}-{time.time_ns()}")
+        results = {}
+        for future in as_completed(list(futures.values())):
+            key = next(k for k, f in futures.items() if f is future)
+            try:
+                results[key] = future.result()
+            except Exception as error:  # noqa: BLE001 - KilledWorker and the like
+                results[key] = {"id": key, "status": "failed",
+                                "reason": f"its worker died: {type(error).__name__}"}
+            if progress:
+                progress(results[key], len(results), len(items))
+        return results
+    finally:
+        client.close()
