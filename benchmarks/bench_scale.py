@@ -27,20 +27,9 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
 from realdata import body, clicked_markers  # noqa: E402
+from scan_fixture import subdivided  # noqa: E402
 
 SIZES = {"13k": 0, "54k": 1, "214k": 2, "856k": 3}
-
-
-def subdivided(points, triangles, levels):
-    """The body with every triangle split into four ``levels`` times, lightly smoothed."""
-    import trimesh
-
-    mesh = trimesh.Trimesh(points, triangles, process=False)
-    for _ in range(levels):
-        vertices, faces = trimesh.remesh.subdivide(mesh.vertices, mesh.faces)
-        mesh = trimesh.Trimesh(vertices, faces, process=False)
-        trimesh.smoothing.filter_taubin(mesh, iterations=1)
-    return np.asarray(mesh.vertices), np.asarray(mesh.faces)
 
 
 def write_obj(path, points, triangles):

@@ -133,57 +133,76 @@ def run_item(item, force=False, after=None):
 
 def _rig(item, force):
     from .api import import_mesh, rig_file
-    from .options import RigOptions, axis_vector
-    from .usd.output import recorded_digest
 
     output = Path(item["output"])
     output.parent.mkdir(parents=True, exist_ok=True)
-    source = item["input"]
+    source, markers = item["input"], item.get("markers")
     if Path(source).suffix.lower() in MESH_SUFFIXES:  # a mesh file: made a USD asset first
         asset = output.with_name("asset.usda")
-        import_mesh(source, asset, markers=item.get("markers"), up_axis=item.get("up") or "Y",
+        import_mesh(source, asset, markers=markers, up_axis=item.get("up") or "Y",
                     meters_per_unit=item.get("units") or 1.0, overwrite=True)
         source, markers = str(asset), None
-    else:
-        markers = item.get("markers")
-    settings = dict(item["options"])
-    if isinstance(settings.get("front"), str):
-        settings["front"] = axis_vector(settings["front"])
-    options = RigOptions(**settings)
-    digest = _rig_digest(source, markers, options)
-    if not force and recorded_digest(output) == digest:
+    if not force and up_to_date(item, source):
         return "skipped"
-    rig_file(source, output, markers=markers, options=options, overwrite=True)
+    rig_file(source, output, markers=markers, options=_rig_options(item), overwrite=True)
     return "done"
 
 
-def _rig_digest(source, markers, options):
-    from .api import RESULT_OPTIONS
-    from .files import inputs_digest
+def _rig_options(item):
+    from .options import RigOptions, axis_vector
 
-    settings = {f: getattr(options, f) for f in RESULT_OPTIONS}
-    return inputs_digest("rig", [source, markers], {**settings, "mesh": None, "up": None,
-                                                    "layer": False})
+    settings = dict(item["options"])
+    if isinstance(settings.get("front"), str):
+        settings["front"] = axis_vector(settings["front"])
+    return RigOptions(**settings)
 
 
-def _retarget(item, force):
-    from .animation import retarget_file
-    from .files import inputs_digest
-    from .usd.output import recorded_digest
-
+def _retarget_options(item):
     from .options import axis_vector
 
     options = {"fps": None, "in_place": False, "foot_fix": True, "source_up": None,
                "source_units": None, "force": False, **item["options"]}
     if isinstance(options["source_up"], str):
         options["source_up"] = axis_vector(options["source_up"])
-    digest = inputs_digest("retarget", [item["input"], item["motion"], None],
-                           {**{k: options[k] for k in ("fps", "in_place", "foot_fix", "source_up",
-                                                       "source_units", "force")},
-                            "skeleton": None, "layer": False})
-    if not force and recorded_digest(item["output"]) == digest:
+    return options
+
+
+def expected_digest(item, source=None):
+    """The digest the item's output will record (see :func:`kinskel_usd.files.inputs_digest`),
+    the same :func:`kinskel_usd.rig_file` and :func:`kinskel_usd.retarget_file` compute."""
+    from .api import RESULT_OPTIONS
+    from .files import inputs_digest
+
+    if item["kind"] == "rig":
+        options = _rig_options(item)
+        settings = {f: getattr(options, f) for f in RESULT_OPTIONS}
+        markers = None if source and source != item["input"] else item.get("markers")
+        return inputs_digest("rig", [source or item["input"], markers],
+                             {**settings, "mesh": None, "up": None, "layer": False})
+    options = _retarget_options(item)
+    return inputs_digest("retarget", [item["input"], item["motion"], None],
+                         {**{k: options[k] for k in RETARGET_OPTIONS}, "skeleton": None,
+                          "layer": False})
+
+
+def up_to_date(item, source=None):
+    """Whether the item's output already records the digest it would write."""
+    from .usd.output import recorded_digest
+
+    if item["kind"] == "rig" and source is None and Path(item["input"]).suffix.lower() in MESH_SUFFIXES:
+        return False  # known only once the mesh is imported, in the worker
+    if item["kind"] == "retarget" and not Path(item["input"]).is_file():
+        return False
+    return recorded_digest(item["output"]) == expected_digest(item, source)
+
+
+def _retarget(item, force):
+    from .animation import retarget_file
+
+    if not force and up_to_date(item):
         return "skipped"
-    retarget_file(item["input"], item["motion"], item["output"], overwrite=True, **options)
+    retarget_file(item["input"], item["motion"], item["output"], overwrite=True,
+                  **_retarget_options(item))
     return "done"
 
 

@@ -14,7 +14,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
-from .batch_items import attempts, attempts_file, commands, plan, run_item
+from .batch_items import attempts, attempts_file, commands, plan, run_item, up_to_date
 from .errors import BadInputError
 from .files import write_text
 
@@ -60,10 +60,18 @@ def batch(manifest, outdir, *, scheduler=None, jobs=None, retries=2, force=False
         return {"manifest": str(manifest), "commands": str(emit_commands), "items": len(items)}
     outdir.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
-    if scheduler:
-        results = _on_dask(items, scheduler, retries, force, progress)
+    known = {} if force else _up_to_date(items)  # skipped here: no worker to start for them
+    todo = [item for item in items if item["id"] not in known]
+    if progress:
+        for count, result in enumerate(known.values(), 1):
+            progress(result, count, len(items))
+    if not todo:
+        results = known
+    elif scheduler:
+        results = _on_dask(todo, known, scheduler, retries, force, progress, len(items))
     else:
-        results = _on_processes(items, jobs or os.cpu_count() or 1, retries, force, progress)
+        results = _on_processes(todo, known, jobs or os.cpu_count() or 1, retries, force,
+                                progress, len(items))
     reports = []
     for item in items:
         result = results.get(item["id"]) or {"id": item["id"], "status": "failed",
@@ -80,24 +88,36 @@ def batch(manifest, outdir, *, scheduler=None, jobs=None, retries=2, force=False
     return report
 
 
+def _up_to_date(items):
+    """Results of the items whose outputs are up to date, found without a worker."""
+    known = {}
+    for item in items:  # rigs come before the retargets that need them
+        if item["kind"] == "retarget" and known.get(item["after"], {}).get("status") != "skipped":
+            continue
+        if up_to_date(item):
+            known[item["id"]] = {"id": item["id"], "kind": item["kind"], "status": "skipped",
+                                 "output": item["output"], "seconds": 0.0, "warnings": []}
+    return known
+
+
 def _reset_attempts(items):
     for item in items:
         attempts_file(item).unlink(missing_ok=True)
 
 
-def _on_processes(items, jobs, retries, force, progress):
+def _on_processes(items, known, jobs, retries, force, progress, total):
     """Items on a pool of worker processes; a broken pool (a worker died) is replaced and
     its unfinished items sent again."""
     import multiprocessing
 
     _reset_attempts(items)
     by_id = {item["id"]: item for item in items}
-    waiting = [i for i in items if i["kind"] == "rig"]
+    waiting = [i for i in items if i["kind"] == "rig" or i["after"] in known]
     later = {}
     for item in items:
-        if item["kind"] == "retarget":
+        if item["kind"] == "retarget" and item["after"] not in known:
             later.setdefault(item["after"], []).append(item)
-    results, tries = {}, {}
+    results, tries = dict(known), {}
     context = multiprocessing.get_context("spawn")
     pool = ProcessPoolExecutor(max_workers=jobs, mp_context=context)
     running = {}
@@ -123,7 +143,7 @@ def _on_processes(items, jobs, retries, force, progress):
                         waiting.append(by_id[key])
                     continue
                 if progress:
-                    progress(results[key], len(results), len(items))
+                    progress(results[key], len(results), total)
                 waiting.extend(later.pop(key, []))
             if broken:
                 for future, key in list(running.items()):  # the pool is gone: all of them
@@ -139,7 +159,7 @@ def _on_processes(items, jobs, retries, force, progress):
     return results
 
 
-def _on_dask(items, scheduler, retries, force, progress):
+def _on_dask(items, known, scheduler, retries, force, progress, total):
     """Items on a Dask distributed cluster: the scheduler sends an item again when its
     worker dies (up to ``retries`` times more, through ``allowed-failures``)."""
     try:
@@ -153,10 +173,10 @@ def _on_dask(items, scheduler, retries, force, progress):
     try:
         futures = {}
         for item in items:
-            after = futures.get(item.get("after")) if item.get("after") else None
+            after = (futures.get(item["after"]) or known.get(item["after"])) if item.get("after") else None
             futures[item["id"]] = client.submit(run_item, item, force, after, pure=False,
                                                 key=f"kinskel-{item['id']}-{time.time_ns()}")
-        results = {}
+        results = dict(known)
         for future in as_completed(list(futures.values())):
             key = next(k for k, f in futures.items() if f is future)
             try:
@@ -165,7 +185,7 @@ def _on_dask(items, scheduler, retries, force, progress):
                 results[key] = {"id": key, "status": "failed",
                                 "reason": f"its worker died: {type(error).__name__}"}
             if progress:
-                progress(results[key], len(results), len(items))
+                progress(results[key], len(results), total)
         return results
     finally:
         client.close()
