@@ -158,6 +158,13 @@ def recorded_digest(path):
     return (layer.customLayerData or {}).get(DIGEST_KEY) if layer else None
 
 
+def layer_copy(layer):
+    """An anonymous copy of a layer's content (edit it without recomposing a stage)."""
+    copy = Sdf.Layer.CreateAnonymous(".usda")
+    copy.TransferContent(layer)
+    return copy
+
+
 def copy_as(input_path, output_path):
     """Write a USD file again in another format (``.usda`` -> ``.usdz``)."""
     from .read import open_stage

@@ -38,8 +38,9 @@ class ViewerState:
     def _open(self):
         from ..usd.output import stage_to_write
 
-        # in memory, tagged with the input's path; the input itself is never written
-        self.stage = stage_to_write(self.path, self.path.with_suffix(".view.usda"))
+        # in memory, a layer over the input (which is never written): "save" writes it
+        # flattened, or as that layer
+        self.stage = stage_to_write(self.path, self.path.with_suffix(".view.usda"), layer=True)
 
     def scene(self):
         from ..usd.scene import scene_of
@@ -92,8 +93,10 @@ class ViewerState:
             result = retarget(self.stage, motion)
         return {"warnings": result.warnings, **self.scene()}
 
-    def save(self, name):
-        """Write what the page shows to ``name`` in the opened file's folder."""
+    def save(self, name, layer=False):
+        """Write what the page shows to ``name`` in the opened file's folder: the whole
+        scene, or with ``layer`` only what the page changed, over the opened file (which it
+        sublayers)."""
         from ..usd.output import check_output_path, save_layer
 
         target = (self.folder / name).resolve()
@@ -103,7 +106,14 @@ class ViewerState:
             raise ValueError(f"{name!r} is the opened file: choose another name")
         check_output_path(target, inputs=[self.path])
         with self.lock:
-            save_layer(self.stage.GetRootLayer(), target)
+            if layer:  # a copy, so that the page's stage is not recomposed
+                from ..usd.output import layer_copy
+
+                copy = layer_copy(self.stage.GetRootLayer())
+                copy.subLayerPaths[0] = "./" + self.path.name
+                save_layer(copy, target)
+            else:
+                save_layer(self.stage.Flatten(), target)
         return {"saved": str(target)}
 
 
@@ -186,7 +196,8 @@ def make_server(path, port=0, token=None):
                 if url.path == "/api/rig":
                     return self._send(HTTPStatus.OK, state.rig(body.get("markers") or {}))
                 if url.path == "/api/save":
-                    return self._send(HTTPStatus.OK, state.save(str(body.get("name", ""))))
+                    return self._send(HTTPStatus.OK, state.save(str(body.get("name", "")),
+                                                                bool(body.get("layer"))))
                 if url.path == "/api/propose":
                     return self._send(HTTPStatus.OK, state.propose(body.get("markers") or {}))
                 if url.path == "/api/retarget":

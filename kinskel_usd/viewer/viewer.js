@@ -172,14 +172,39 @@ function tick(now) {
   if (data) state.drawn = true;
 }
 
-renderer.domElement.addEventListener("click", (event) => {
-  if (!state.picked || !state.mesh) return;
+function rayAt(event) {
   const rect = renderer.domElement.getBoundingClientRect();
-  const pointer = new THREE.Vector2(((event.clientX - rect.left) / rect.width) * 2 - 1,
-                                    -((event.clientY - rect.top) / rect.height) * 2 + 1);
   const ray = new THREE.Raycaster();
-  ray.setFromCamera(pointer, camera);
-  const hit = ray.intersectObject(state.mesh, false)[0];
+  ray.setFromCamera(new THREE.Vector2(((event.clientX - rect.left) / rect.width) * 2 - 1,
+                                      -((event.clientY - rect.top) / rect.height) * 2 + 1), camera);
+  return ray;
+}
+
+let dragging = null, dragged = false;
+renderer.domElement.addEventListener("pointerdown", (event) => {  // grab a marker to drag it
+  const hit = rayAt(event).intersectObjects(Object.values(state.dots), false)[0];
+  if (!hit) return;
+  dragging = Object.keys(state.dots).find((name) => state.dots[name] === hit.object);
+  dragged = false;
+  controls.enabled = false;
+  state.picked = dragging; list();
+});
+renderer.domElement.addEventListener("pointermove", (event) => {  // along the body's surface
+  if (!dragging || !state.mesh) return;
+  const hit = rayAt(event).intersectObject(state.mesh, false)[0];
+  if (!hit) return;
+  state.markers[dragging] = hit.point.toArray();
+  dot(dragging);
+  dragged = true;
+});
+window.addEventListener("pointerup", () => {
+  if (dragging && dragged) message(`${dragging} moved`);
+  dragging = null;
+  controls.enabled = true;
+});
+renderer.domElement.addEventListener("click", (event) => {
+  if (!state.picked || !state.mesh || dragged) { dragged = false; return; }
+  const hit = rayAt(event).intersectObject(state.mesh, false)[0];
   if (!hit) return;
   state.markers[state.picked] = hit.point.toArray();
   dot(state.picked);
@@ -234,7 +259,11 @@ document.getElementById("rig").onclick = async () => {
   catch (error) { message(error.message); }
 };
 document.getElementById("save").onclick = async () => {
-  try { const reply = await call("/api/save", { name: document.getElementById("name").value }); message(`saved ${reply.saved}`); }
+  try {
+    const reply = await call("/api/save", { name: document.getElementById("name").value,
+                                            layer: document.getElementById("as-layer").checked });
+    message(`saved ${reply.saved}`);
+  }
   catch (error) { message(error.message); }
 };
 

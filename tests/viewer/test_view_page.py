@@ -157,6 +157,16 @@ def test_click_a_marker_rig_and_save(browser, files, tmp_path):
         assert_valid_usdskel(folder / "saved.usda")
         saved = read_markers(Usd.Stage.Open(str(folder / "saved.usda")))
         assert np.linalg.norm(saved.positions[saved.names.index("LeftLeg")] - placed) < 1e-6 * height
+        name.clear()
+        name.send_keys("changes.usda")
+        browser.find_element(By.ID, "as-layer").click()
+        browser.find_element(By.ID, "save").click()
+        end = time.time() + 30
+        while time.time() < end and not (folder / "changes.usda").exists():
+            time.sleep(0.2)
+        layer = (folder / "changes.usda").read_text()
+        assert "@./humanoid.usda@" in layer and len(layer) < len(before) * 2
+        assert_valid_usdskel(folder / "changes.usda")
         assert asset.read_bytes() == before
     finally:
         server.shutdown()
@@ -206,7 +216,9 @@ def test_the_server_lets_in_only_its_token_and_its_folder(files, tmp_path):
         server.shutdown()
 
 
-def test_propose_a_deleted_marker_rig_and_retarget_a_clip_from_the_folder(browser, files, tmp_path):
+def test_drag_and_propose_a_deleted_marker_rig_and_retarget_a_clip_from_the_folder(browser, files,
+                                                                                  tmp_path):
+    from selenium.webdriver.common.action_chains import ActionChains
     from selenium.webdriver.common.by import By
 
     demo, humanoid = files
@@ -217,7 +229,16 @@ def test_propose_a_deleted_marker_rig_and_retarget_a_clip_from_the_folder(browse
     server, url = _serve(folder / "humanoid.usda")
     try:
         browser.get(url)
-        _state(browser)
+        before = _state(browser)["markers"]["LeftLeg"]
+        canvas = browser.find_element(By.TAG_NAME, "canvas")
+        x, y = browser.execute_script("return window.kinskel.project(arguments[0])", before)
+        rect = canvas.rect
+        ActionChains(browser).move_to_element_with_offset(
+            canvas, int(round(x - rect["x"] - rect["width"] / 2)),
+            int(round(y - rect["y"] - rect["height"] / 2))).click_and_hold().move_by_offset(
+            0, -12).move_by_offset(0, -12).release().perform()
+        moved = _state(browser)["markers"]["LeftLeg"]
+        assert moved[1] > before[1] + 0.01  # dragged up the thigh, on its surface
         browser.execute_script("window.kinskel.pick('LeftLeg')")
         browser.find_element(By.ID, "delete").click()
         assert "LeftLeg" not in _state(browser)["markers"]
