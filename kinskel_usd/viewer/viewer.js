@@ -169,7 +169,20 @@ function tick(now) {
   last = now;
   controls.update();
   renderer.render(scene, camera);
+  labels();
   if (data) state.drawn = true;
+}
+
+function labels() {  // each marker's name beside it on screen
+  const box = document.getElementById("labels");
+  const names = Object.keys(state.markers);
+  while (box.children.length < names.length) box.appendChild(Object.assign(document.createElement("div"), { className: "label" }));
+  [...box.children].forEach((label, k) => {
+    if (k >= names.length) { label.style.display = "none"; return; }
+    const [x, y] = window.kinskel.project(state.markers[names[k]]);
+    Object.assign(label.style, { display: "block", left: `${x}px`, top: `${y}px` });
+    label.textContent = names[k];
+  });
 }
 
 function rayAt(event) {
