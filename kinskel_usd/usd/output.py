@@ -158,6 +158,16 @@ def recorded_digest(path):
     return (layer.customLayerData or {}).get(DIGEST_KEY) if layer else None
 
 
+def keep_playback(stage):
+    """Give a layer over a file (see :func:`stage_to_write`) the file's frame rate and time
+    range, which a stage reads from its root layer only."""
+    source = Sdf.Layer.FindOrOpen(stage.GetRootLayer().subLayerPaths[0])
+    root = stage.GetRootLayer().pseudoRoot
+    for key in ("framesPerSecond", "timeCodesPerSecond", "startTimeCode", "endTimeCode"):
+        if source and source.pseudoRoot.HasInfo(key):
+            root.SetInfo(key, source.pseudoRoot.GetInfo(key))
+
+
 def layer_copy(layer):
     """An anonymous copy of a layer's content (edit it without recomposing a stage)."""
     copy = Sdf.Layer.CreateAnonymous(".usda")
