@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .surface import edge_uses, triangle_areas, used_vertices
+from .surface import edge_uses, mesh_parts, triangle_areas, used_vertices
 
 #: Bodies with more vertices than this are computed on a proxy of PROXY_VERTICES.
 PROXY_FROM = 24_000
@@ -101,12 +101,7 @@ def body_proxy(vertices, triangles, *, proxy_from=PROXY_FROM, proxy_vertices=PRO
 
 def _body_triangles(vertices, triangles, edges, uses):
     """``(keep, loose shells, loose area share)``: the triangles of the body shells."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    n = len(vertices)
-    graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
-    part = connected_components(graph, directed=False)[1][triangles[:, 0]]
+    part = mesh_parts(vertices, triangles, edges)[triangles[:, 0]]
     areas = triangle_areas(vertices, triangles)
     total = float(areas.sum()) or 1.0
     shells = np.unique(part)

@@ -198,12 +198,13 @@ def enclosed_volume(vertices, triangles):
     return float(np.einsum("ij,ij->i", v[:, 0], np.cross(v[:, 1], v[:, 2])).sum() / 6.0)
 
 
-def mesh_parts(vertices, triangles):
-    """``(v,)`` int64: the connected part of the mesh each vertex belongs to."""
+def mesh_parts(vertices, triangles, edges=None):
+    """``(v,)`` int64: the connected part of the mesh each vertex belongs to (``edges``: its
+    :func:`unique_edges`, when the caller has them)."""
     from scipy.sparse import coo_matrix  # here: the rest of this module needs numpy only
     from scipy.sparse.csgraph import connected_components
 
-    edges = unique_edges(triangles)
+    edges = unique_edges(triangles) if edges is None else edges
     n = len(vertices)
     graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
     return connected_components(graph, directed=False)[1].astype(np.int64)
