@@ -151,7 +151,6 @@ def retarget_file(rigged_path, motion_path, output_path, *, joint_map=None, fps=
     -------
     RetargetResult
     """
-    from .files import inputs_digest
     from .usd.output import output_stage, save_output
 
     stage = output_stage(rigged_path, output_path, inputs=[rigged_path, motion_path],
@@ -159,16 +158,29 @@ def retarget_file(rigged_path, motion_path, output_path, *, joint_map=None, fps=
     result = retarget(stage, motion_path, joint_map=joint_map, fps=fps, in_place=in_place,
                       skeleton=skeleton, foot_fix=foot_fix, progress=progress,
                       source_up=source_up, source_units=source_units, force=force)
-    digest = inputs_digest("retarget", [rigged_path, motion_path, joint_map],
-                           {"fps": fps, "in_place": in_place, "skeleton": skeleton,
-                            "foot_fix": foot_fix, "source_up": source_up,
-                            "source_units": source_units, "force": force, "layer": layer})
+    digest = retarget_digest(rigged_path, motion_path, joint_map=joint_map, fps=fps,
+                             in_place=in_place, skeleton=skeleton, foot_fix=foot_fix,
+                             source_up=source_up, source_units=source_units, force=force,
+                             layer=layer)
     save_output(stage, rigged_path, output_path, layer, digest=digest)
     result.report.update({"input": str(rigged_path), "motion": str(motion_path),
                           "output": str(output_path)})
     if report_path:
         write_report(result.report, report_path)
     return result
+
+
+def retarget_digest(rigged_path, motion_path, *, joint_map=None, fps=None, in_place=False,
+                    skeleton=None, foot_fix=True, source_up=None, source_units=None, force=False,
+                    layer=False):
+    """The digest a :func:`retarget_file` output records (see
+    :func:`kinskel_usd.files.inputs_digest`)."""
+    from .files import inputs_digest
+
+    return inputs_digest("retarget", [rigged_path, motion_path, joint_map],
+                         {"fps": fps, "in_place": in_place, "skeleton": skeleton,
+                          "foot_fix": foot_fix, "source_up": source_up,
+                          "source_units": source_units, "force": force, "layer": layer})
 
 
 def animate_file(input_path, motion_path, output_path, *, markers=None, mesh=None, options=None,

@@ -117,7 +117,6 @@ def rig_file(input_path, output_path, *, markers=None, mesh=None, report_path=No
     -------
     RigResult
     """
-    from .files import inputs_digest
     from .usd.output import output_stage, save_output
 
     started = time.perf_counter()
@@ -125,17 +124,25 @@ def rig_file(input_path, output_path, *, markers=None, mesh=None, report_path=No
     opened = time.perf_counter() - started
     result = rig(stage, markers=markers, mesh=mesh, options=options, progress=progress, up=up)
     started = time.perf_counter()
-    settings = {f: getattr(options or RigOptions(), f) for f in RESULT_OPTIONS}
-    digest = inputs_digest("rig", [input_path, markers if not isinstance(markers, Markers) else
-                                   {"names": markers.names, "positions": markers.positions.tolist()}],
-                           {**settings, "mesh": mesh, "up": up, "layer": layer})
-    save_output(stage, input_path, output_path, layer, digest=digest)
+    save_output(stage, input_path, output_path, layer,
+                digest=rig_digest(input_path, markers, options, mesh=mesh, up=up, layer=layer))
     result.report["timings_s"]["open"] = round(opened, 4)
     result.report["timings_s"]["save"] = round(time.perf_counter() - started, 4)
     result.report["input"], result.report["output"] = str(input_path), str(output_path)
     if report_path:
         write_report(result.report, report_path)
     return result
+
+
+def rig_digest(input_path, markers=None, options=None, *, mesh=None, up=None, layer=False):
+    """The digest a :func:`rig_file` output records (see :func:`kinskel_usd.files.inputs_digest`)."""
+    from .files import inputs_digest
+
+    settings = {f: getattr(options or RigOptions(), f) for f in RESULT_OPTIONS}
+    if isinstance(markers, Markers):
+        markers = {"names": markers.names, "positions": markers.positions.tolist()}
+    return inputs_digest("rig", [input_path, markers],
+                         {**settings, "mesh": mesh, "up": up, "layer": layer})
 
 
 def write_report(report, path):

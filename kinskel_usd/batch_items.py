@@ -168,21 +168,16 @@ def _retarget_options(item):
 
 
 def expected_digest(item, source=None):
-    """The digest the item's output will record (see :func:`kinskel_usd.files.inputs_digest`),
-    the same :func:`kinskel_usd.rig_file` and :func:`kinskel_usd.retarget_file` compute."""
-    from .api import RESULT_OPTIONS
-    from .files import inputs_digest
-
+    """The digest the item's output will record: what :func:`kinskel_usd.rig_file` and
+    :func:`kinskel_usd.retarget_file` compute for the same inputs."""
     if item["kind"] == "rig":
-        options = _rig_options(item)
-        settings = {f: getattr(options, f) for f in RESULT_OPTIONS}
+        from .api import rig_digest
+
         markers = None if source and source != item["input"] else item.get("markers")
-        return inputs_digest("rig", [source or item["input"], markers],
-                             {**settings, "mesh": None, "up": None, "layer": False})
-    options = _retarget_options(item)
-    return inputs_digest("retarget", [item["input"], item["motion"], None],
-                         {**{k: options[k] for k in RETARGET_OPTIONS}, "skeleton": None,
-                          "layer": False})
+        return rig_digest(source or item["input"], markers, _rig_options(item))
+    from .animation import retarget_digest
+
+    return retarget_digest(item["input"], item["motion"], **_retarget_options(item))
 
 
 def up_to_date(item, source=None):
