@@ -106,6 +106,10 @@ def stage_to_write(input_path, output_path, layer=False):
     UsdGeom.SetStageMetersPerUnit(stage, UsdGeom.GetStageMetersPerUnit(source))
     if source.GetDefaultPrim():
         root.defaultPrim = source.GetDefaultPrim().GetName()
+    # a stage reads its frame rate and time range from its root layer only
+    for key in ("framesPerSecond", "timeCodesPerSecond", "startTimeCode", "endTimeCode"):
+        if source.GetRootLayer().pseudoRoot.HasInfo(key):
+            root.pseudoRoot.SetInfo(key, source.GetRootLayer().pseudoRoot.GetInfo(key))
     return stage
 
 
@@ -156,16 +160,6 @@ def recorded_digest(path):
     except Tf.ErrorException:
         return None
     return (layer.customLayerData or {}).get(DIGEST_KEY) if layer else None
-
-
-def keep_playback(stage):
-    """Give a layer over a file (see :func:`stage_to_write`) the file's frame rate and time
-    range, which a stage reads from its root layer only."""
-    source = Sdf.Layer.FindOrOpen(stage.GetRootLayer().subLayerPaths[0])
-    root = stage.GetRootLayer().pseudoRoot
-    for key in ("framesPerSecond", "timeCodesPerSecond", "startTimeCode", "endTimeCode"):
-        if source and source.pseudoRoot.HasInfo(key):
-            root.SetInfo(key, source.pseudoRoot.GetInfo(key))
 
 
 def layer_copy(layer):

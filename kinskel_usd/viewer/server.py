@@ -36,12 +36,11 @@ class ViewerState:
         self._open()
 
     def _open(self):
-        from ..usd.output import keep_playback, stage_to_write
+        from ..usd.output import stage_to_write
 
         # in memory, a layer over the input (which is never written): "save" writes it
         # flattened, or as that layer
         self.stage = stage_to_write(self.path, self.path.with_suffix(".view.usda"), layer=True)
-        keep_playback(self.stage)  # the page plays the file at its own rate
 
     def scene(self):
         from ..usd.scene import scene_of
