@@ -175,3 +175,35 @@ def test_on_a_dask_local_cluster_and_on_scheduler_and_worker_processes(library, 
             process.terminate()
         for process in workers + [scheduler]:
             process.wait(timeout=30)
+
+
+def test_a_killed_dask_worker_is_retried(library, tmp_path, monkeypatch):
+    pytest.importorskip("distributed")
+    import threading
+
+    import dask
+    from distributed import LocalCluster
+
+    import kinskel_usd
+
+    monkeypatch.setenv("KINSKEL_CACHE_DIR", str(tmp_path / "cold"))  # rigs that take a while
+    outdir = tmp_path / "out"
+    with dask.config.set({"distributed.scheduler.allowed-failures": 2}):
+        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                          dashboard_address=None) as cluster:
+            workers = [w.process.pid for w in cluster.workers.values()]
+
+            def kill_when_a_rig_starts():
+                end = time.time() + 60
+                while time.time() < end and not list((outdir / ".kinskel-batch").glob("*rigged*")):
+                    time.sleep(0.02)
+                time.sleep(0.2)
+                os.kill(workers[0], signal.SIGKILL)
+
+            threading.Thread(target=kill_when_a_rig_starts, daemon=True).start()
+            report = kinskel_usd.batch(library / "manifest.json", outdir,
+                                       scheduler=cluster.scheduler_address)
+    assert (report["done"], report["failed"]) == (6, 0)
+    assert sum(item["retries"] for item in report["items"]) >= 1
+    for item in report["items"]:
+        assert_valid_usdskel(item["output"])
