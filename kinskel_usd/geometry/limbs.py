@@ -162,13 +162,13 @@ def find_extremities(volume, up, *, front=None, sides=None):
     candidates = [t for t in others if t != head and branch[t] >= ARM_BRANCH * height
                   and level[t] < level[head] - HANDS_BELOW_CROWN * height]
     flat = points - np.outer(points @ up, up)
-    pair, span, best = None, 0.0, -np.inf
+    pair, best = None, -np.inf
     for i, a in enumerate(candidates):
         for b in candidates[i + 1:]:
             gap = float(np.linalg.norm(flat[a] - flat[b]))
             score = gap - HAND_LEVEL_PENALTY * abs(level[a] - level[b])
             if gap >= MIN_HAND_SPAN * height and score > best:
-                pair, span, best = (a, b), gap, score
+                pair, best = (a, b), score
     if pair is None:
         found = 1 if candidates else 0
         raise NotHumanoidError(f"found {found} arm{'s' * (found != 1)} beside the trunk; a "

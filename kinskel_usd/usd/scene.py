@@ -29,9 +29,8 @@ def scene_of(stage, *, mesh=None):
            "fps": float(stage.GetFramesPerSecond() or 24.0), "up": UsdGeom.GetStageUpAxis(stage),
            "mesh": str(prim.GetPath())}
     cache = UsdSkel.Cache()
-    root = next((UsdSkel.Root(p) for p in Usd.PrimRange(stage.GetPseudoRoot())
-                 if p.IsA(UsdSkel.Root) and prim.GetPath().HasPrefix(p.GetPath())), None)
-    if root is None:
+    root = UsdSkel.Root.Find(prim)
+    if not root:
         return out
     cache.Populate(root, Usd.TraverseInstanceProxies())
     binding = next(iter(cache.ComputeSkelBindings(root, Usd.TraverseInstanceProxies())), None)

@@ -17,7 +17,7 @@ from kinskel_usd.model import Markers, PolygonMesh
 from kinskel_usd.pipeline.proposal import PROPOSED_NAMES
 from kinskel_usd.pipeline.rig import rig_mesh
 from kinskel_usd.sample import sample_humanoid
-from realdata import BODIES, CHARACTERS, CMU_PARENTS, LIMBS, TRUNK, body, character
+from realdata import BODIES, CMU_PARENTS, LIMBS, TRUNK, body, character
 
 NONE = Markers((), np.zeros((0, 3)))
 #: body -> (limbs mean, limbs worst, trunk mean) measured, % of height
