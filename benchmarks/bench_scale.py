@@ -1,6 +1,7 @@
 """Rig time and memory as a body grows from 13k to 856k vertices (prints a table).
 
     python benchmarks/bench_scale.py [--sizes 13k,54k,214k,856k] [--runs 1] [--stages]
+                                     [--skeletor PYTHON]
 
 One MakeHuman body (mh_base_neutral, 13k vertices) subdivided once, twice and three times
 (each time every triangle into four, then one light Taubin smoothing step), its true
@@ -8,6 +9,13 @@ joints clicked from the front as markers; each size imported to USD and rigged b
 whole `kinskel rig` command in a fresh process. Per size: wall time (median of the runs),
 peak memory of that process, and the joints' distance from the 13k rig's and from the
 body's ground truth, % of height. ``--stages`` prints the rig's time per stage too.
+
+``--skeletor PYTHON``: a Python with skeletor 1.7.1 installed (``pip install
+skeletor==1.7.1`` in a venv of its own: it brings pandas, igraph and more, which kinskel does
+not need). Each size's kinskel runs then alternate with skeletor's ``pre.contract`` of the
+same mesh (after its ``pre.fix_mesh``, with the ``epsilon=0.1`` of its README), timed inside
+that process, and the ratio of the medians is printed: skeletor's contraction alone over
+kinskel's whole command.
 """
 import argparse
 import json
@@ -55,6 +63,8 @@ def main():
     parser.add_argument("--sizes", default=",".join(SIZES))
     parser.add_argument("--runs", type=int, default=1)
     parser.add_argument("--stages", action="store_true")
+    parser.add_argument("--skeletor", metavar="PYTHON",
+                        help="a Python with skeletor 1.7.1, to time its contraction alternately")
     args = parser.parse_args()
     folder = Path(tempfile.mkdtemp(prefix="kinskel-scale-"))
     points, triangles, truth, front = body("mh_base_neutral")
@@ -72,13 +82,15 @@ def main():
                         "--markers", str(folder / "markers.json"), "--up-axis", "Y",
                         "--meters-per-unit", "0.1", "-o", str(asset), "--overwrite"],
                        check=True, cwd=ROOT)
-        times, peaks = [], []
+        times, peaks, skeletor = [], [], []
         for _ in range(args.runs):
             report = folder / f"{label}.json"
             seconds, peak = run(["--quiet", "rig", str(asset), "-o", str(folder / f"{label}_rig.usdc"),
                                  "--report", str(report), "--no-cache"])
             times.append(seconds)
             peaks.append(peak)
+            if args.skeletor:
+                skeletor.append(skeletor_contraction(args.skeletor, obj))
         done = json.loads(report.read_text())
         joints = {j["marker"]: np.array(j["position"]) for j in done["joints"]}
         first = first or joints
@@ -89,8 +101,30 @@ def main():
             worst = sorted(joints, key=lambda n: -np.linalg.norm(joints[n] - first[n]))[:3]
             stages += " | farthest from 13k: " + ", ".join(
                 f"{n} {100 * np.linalg.norm(joints[n] - first[n]) / height:.2f}%" for n in worst)
+        if skeletor:
+            stages = (f"skeletor contraction {statistics.median(skeletor):.2f} s = "
+                      f"{statistics.median(skeletor) / statistics.median(times):.1f}x kinskel  " + stages)
         print(f"{label:>6s} {len(p):9d} {statistics.median(times):8.2f} {max(peaks):9.0f} "
               f"{100 * apart:7.2f}% {100 * wrong:8.2f}%  {stages}", flush=True)
+
+
+#: Run by the skeletor Python: its mesh clean-up, then its contraction, timed alone.
+SKELETOR = """
+import sys, time, trimesh, skeletor
+assert skeletor.__version__ == "1.7.1", skeletor.__version__
+mesh = skeletor.pre.fix_mesh(trimesh.load(sys.argv[1], process=False), remove_disconnected=5)
+started = time.perf_counter()
+skeletor.pre.contract(mesh, epsilon=0.1, progress=False)
+print(time.perf_counter() - started)
+"""
+
+
+def skeletor_contraction(python, obj):
+    """Seconds skeletor's ``pre.contract`` takes on the mesh in ``obj``, in its own process."""
+    done = subprocess.run([python, "-c", SKELETOR, str(obj)], capture_output=True, text=True)
+    if done.returncode != 0:
+        raise SystemExit(f"skeletor failed: {done.stderr.strip().splitlines()[-1]}")
+    return float(done.stdout.split()[-1])
 
 
 if __name__ == "__main__":

@@ -120,10 +120,14 @@ def rig_file(input_path, output_path, *, markers=None, mesh=None, report_path=No
     from .usd.output import output_stage, save_output
 
     started = time.perf_counter()
+    if progress:
+        progress(0, 1, f"reading {Path(input_path).name}")
     stage = output_stage(input_path, output_path, overwrite=overwrite, layer=layer)
     opened = time.perf_counter() - started
     result = rig(stage, markers=markers, mesh=mesh, options=options, progress=progress, up=up)
     started = time.perf_counter()
+    if progress:
+        progress(1, 1, f"writing {Path(output_path).name}")
     save_output(stage, input_path, output_path, layer,
                 digest=rig_digest(input_path, markers, options, mesh=mesh, up=up, layer=layer))
     result.report["timings_s"]["open"] = round(opened, 4)

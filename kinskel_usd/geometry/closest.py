@@ -4,12 +4,18 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-#: Triangles (by nearest centre) examined per query point.
+#: Triangles (by nearest centre) examined first per query point: ``CANDIDATES`` for an
+#: exact search, ``ON_SURFACE_CANDIDATES`` for points on the surface (``within`` > 0), whose
+#: nearest centre's triangle or a neighbour almost always holds a point that near. Measured
+#: on a 214k-vertex body against its 16k proxy: 16 candidates 2.5 s, 4 candidates 0.45 s,
+#: every point found within 0.1 % of the diagonal either way.
 CANDIDATES = 16
+ON_SURFACE_CANDIDATES = 4
 
 
-#: Query points handled at once (bounds the memory of a million-point query).
-CHUNK = 65_536
+#: Query points handled at once (bounds the memory of a million-point query; a chunk whose
+#: pairs stay in cache runs faster: 65k points took 2.5 s where 16k chunks took 1.4 s).
+CHUNK = 16_384
 
 
 class _Triangles:
@@ -59,6 +65,44 @@ def _pair_distances(points, triangles, query, triangle):
     return np.column_stack([1 - v - w, v, w]), np.linalg.norm(offset, axis=1)
 
 
+class SurfaceIndex:
+    """A triangle surface indexed for closest-point queries (see :func:`closest_points`),
+    built once and queried in as many batches as the caller likes.
+
+    Parameters
+    ----------
+    vertices : (v, 3) float64 ndarray
+    triangles : (t, 3) int64 ndarray
+    """
+
+    def __init__(self, vertices, triangles):
+        vertices = np.asarray(vertices, dtype=np.float64)
+        corners = vertices[np.asarray(triangles, dtype=np.int64)]
+        self.centres = corners.mean(axis=1)
+        self.radii = np.linalg.norm(corners - self.centres[:, None], axis=2).max(axis=1)
+        self.index = cKDTree(self.centres)
+        self.corners = _Triangles(corners)
+        scale = max(float(self.radii.max()), 1e-300)
+        levels = np.floor(np.log2(np.maximum(self.radii, scale * 1e-12) / scale)).astype(np.int64)
+        self.classes = []
+        for level in np.unique(levels):
+            members = np.flatnonzero(levels == level)
+            self.classes.append((members, float(self.radii[members].max()),
+                                 cKDTree(self.centres[members])))
+
+    def closest(self, points, *, within=0.0, progress=None):
+        """:func:`closest_points` of ``points`` against this surface; ``progress(done,
+        total)`` is called after each ``CHUNK`` of points."""
+        points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        parts = []
+        for start in range(0, max(len(points), 1), CHUNK):
+            parts.append(_closest(points[start:start + CHUNK], self.corners, self.centres,
+                                  self.radii, self.index, self.classes, within))
+            if progress:
+                progress(min(start + CHUNK, len(points)), len(points))
+        return tuple(np.concatenate([part[i] for part in parts]) for i in range(3))
+
+
 def closest_points(vertices, triangles, points, *, within=0.0):
     """The nearest point of the surface to each query point, exactly; or, with ``within``
     > 0, a point of the surface no farther than ``within`` where the first guess finds one
@@ -84,28 +128,12 @@ def closest_points(vertices, triangles, points, *, within=0.0):
     barycentric : (n, 3) float64 ndarray
     distance : (n,) float64 ndarray
     """
-    vertices = np.asarray(vertices, dtype=np.float64)
-    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    triangles = np.asarray(triangles, dtype=np.int64)
-    corners = vertices[triangles]
-    centres = corners.mean(axis=1)
-    radii = np.linalg.norm(corners - centres[:, None], axis=2).max(axis=1)
-    index = cKDTree(centres)
-    corners = _Triangles(corners)
-    scale = max(float(radii.max()), 1e-300)
-    levels = np.floor(np.log2(np.maximum(radii, scale * 1e-12) / scale)).astype(np.int64)
-    classes = []
-    for level in np.unique(levels):
-        members = np.flatnonzero(levels == level)
-        classes.append((members, float(radii[members].max()), cKDTree(centres[members])))
-    parts = [_closest(points[start:start + CHUNK], corners, centres, radii, index, classes, within)
-             for start in range(0, max(len(points), 1), CHUNK)]
-    return tuple(np.concatenate([part[i] for part in parts]) for i in range(3))
+    return SurfaceIndex(vertices, triangles).closest(points, within=within)
 
 
 def _closest(points, corners, centres, radii, index, classes, within):
     """:func:`closest_points` for one chunk of query points."""
-    n, k = len(points), min(CANDIDATES, len(centres))
+    n, k = len(points), min(ON_SURFACE_CANDIDATES if within > 0 else CANDIDATES, len(centres))
     rows = np.arange(n)
     gaps, guess = index.query(points, k=k, workers=-1)
     guess = guess.reshape(n, k)

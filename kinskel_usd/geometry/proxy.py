@@ -61,7 +61,8 @@ class BodyProxy:
     non_manifold_edges: int = 0
 
 
-def body_proxy(vertices, triangles, *, proxy_from=PROXY_FROM, proxy_vertices=PROXY_VERTICES):
+def body_proxy(vertices, triangles, *, proxy_from=PROXY_FROM, proxy_vertices=PROXY_VERTICES,
+               progress=None):
     """The body shells of a surface, simplified when there are many vertices.
 
     Parameters
@@ -71,6 +72,8 @@ def body_proxy(vertices, triangles, *, proxy_from=PROXY_FROM, proxy_vertices=PRO
     proxy_from, proxy_vertices : int
         Bodies with more than ``proxy_from`` vertices are simplified to about
         ``proxy_vertices``.
+    progress : callable(done, total, message), optional
+        Told of each step: the shells, the simplification.
 
     Returns
     -------
@@ -78,6 +81,8 @@ def body_proxy(vertices, triangles, *, proxy_from=PROXY_FROM, proxy_vertices=PRO
     """
     vertices = np.asarray(vertices, dtype=np.float64)
     triangles = np.asarray(triangles, dtype=np.int64)
+    if progress:
+        progress(0, 2, f"finding the body among {len(vertices):,} vertices")
     edges, uses = edge_uses(triangles)
     keep, loose, loose_area = _body_triangles(vertices, triangles, edges, uses)
     body = triangles[keep]
@@ -88,6 +93,8 @@ def body_proxy(vertices, triangles, *, proxy_from=PROXY_FROM, proxy_vertices=PRO
     used = used_vertices(body, len(vertices))
     carried = loose > 0
     if len(used) > proxy_from:
+        if progress:
+            progress(1, 2, f"simplifying {len(used):,} vertices to {proxy_vertices:,}")
         points, faces = _simplified(vertices, body, proxy_vertices)
         carried = True
     else:
@@ -96,6 +103,8 @@ def body_proxy(vertices, triangles, *, proxy_from=PROXY_FROM, proxy_vertices=PRO
         points, faces = vertices[used], index[body]
         if not carried and len(used) < len(vertices):
             carried = True  # vertices no triangle keeps
+    if progress:
+        progress(2, 2, f"proxy of {len(points):,} vertices")
     return BodyProxy(points, faces, bool(carried), loose, loose_area, holes, non_manifold)
 
 

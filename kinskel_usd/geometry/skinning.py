@@ -5,7 +5,7 @@ import numpy as np
 
 from ..skeleton_tree import children_lists
 from .bone_heat import top_influences
-from .closest import closest_points
+from .closest import CHUNK, SurfaceIndex
 from .rays import RayCaster
 from .surface import mesh_parts
 
@@ -87,9 +87,10 @@ def linear_blend_skinning(points, bind_transforms, pose_transforms, indices, wei
 
 
 def carried_weights(vertices, triangles, indices, weights, points, joint_count, *,
-                    max_influences=4, within=0.0):
-    """Weights for other points (clothes, eyes, hair cards) from the closest point of a
-    skinned surface: the surface's weights there, interpolated across its triangle.
+                    max_influences=4, within=0.0, progress=None):
+    """Weights for other points (clothes, eyes, hair cards, the full mesh of a proxy) from
+    the closest point of a skinned surface: the surface's weights there, interpolated
+    across its triangle.
 
     Parameters
     ----------
@@ -104,21 +105,38 @@ def carried_weights(vertices, triangles, indices, weights, points, joint_count, 
     within : float
         For points on the surface (a finer mesh of it): a surface point this near is
         taken (see :func:`~kinskel_usd.geometry.closest.closest_points`).
+    progress : callable(done, total), optional
+        Called as the points are done, a batch at a time.
 
     Returns
     -------
     indices, weights : (n, max_influences) ndarrays
         Sorted by decreasing weight, rows summing to 1.
     """
-    triangle, barycentric, _ = closest_points(vertices, triangles, points, within=within)
-    corners = triangles[triangle]
+    surface = SurfaceIndex(vertices, triangles)
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    # a batch at a time, so that the (points, joints) table stays small (a million points
+    # by 19 joints at once took twice as long)
+    parts = []
+    for start in range(0, max(len(points), 1), CHUNK):
+        batch = points[start:start + CHUNK]
+        triangle, barycentric, _ = surface.closest(batch, within=within)
+        parts.append(_interpolated(triangles[triangle], barycentric, indices, weights,
+                                   joint_count, max_influences))
+        if progress:
+            progress(start + len(batch), len(points))
+    return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+
+
+def _interpolated(corners, barycentric, indices, weights, joint_count, max_influences):
+    """The top influences of each point of triangles ``corners`` at ``barycentric``."""
     slots = indices.shape[1]
-    rows = np.repeat(np.arange(len(points))[:, None], slots, axis=1)
+    rows = np.repeat(np.arange(len(corners))[:, None], slots, axis=1)
     cells = np.concatenate([(rows * joint_count + indices[corners[:, c]]).ravel() for c in range(3)])
     values = np.concatenate([(barycentric[:, c:c + 1] * weights[corners[:, c]]).ravel()
                              for c in range(3)])
-    dense = np.bincount(cells, weights=values, minlength=len(points) * joint_count)
-    return top_influences(dense.reshape(len(points), joint_count), max_influences)
+    dense = np.bincount(cells, weights=values, minlength=len(corners) * joint_count)
+    return top_influences(dense.reshape(len(corners), joint_count), max_influences)
 
 
 #: A part spans a joint inside it when at least this fraction of it lies on either side of

@@ -86,10 +86,14 @@ def triangulate(face_counts, face_indices):
 
 
 def triangle_areas(vertices, triangles):
-    """Area of each triangle, ``(t,)``."""
+    """Area of each triangle, ``(t,)``. (The cross product is written out: ``np.cross``
+    took 0.73 s for the 1.7M triangles of an 856k-vertex scan, this 0.19 s.)"""
     a = vertices[triangles[:, 0]]
-    normal = np.cross(vertices[triangles[:, 1]] - a, vertices[triangles[:, 2]] - a)
-    return 0.5 * np.sqrt(np.einsum("ij,ij->i", normal, normal))
+    ab, ac = vertices[triangles[:, 1]] - a, vertices[triangles[:, 2]] - a
+    x = ab[:, 1] * ac[:, 2] - ab[:, 2] * ac[:, 1]
+    y = ab[:, 2] * ac[:, 0] - ab[:, 0] * ac[:, 2]
+    z = ab[:, 0] * ac[:, 1] - ab[:, 1] * ac[:, 0]
+    return 0.5 * np.sqrt(x * x + y * y + z * z)
 
 
 def used_vertices(triangles, count):
@@ -129,8 +133,7 @@ def prepare_surface(points, face_counts, face_indices, *, name="mesh"):
 
     # weld: snap to a grid of the tolerance and merge equal keys
     keys = np.round(normalised / WELD_TOLERANCE).astype(np.int64)
-    _, first, point_vertex = np.unique(keys, axis=0, return_index=True, return_inverse=True)
-    point_vertex = point_vertex.ravel()
+    first, point_vertex = _distinct_rows(keys)
     vertices = normalised[first]
 
     triangles, _ = triangulate(face_counts, face_indices)
@@ -159,6 +162,18 @@ def prepare_surface(points, face_counts, face_indices, *, name="mesh"):
         point_vertex = remap[point_vertex]
     return Surface(vertices, triangles.astype(np.int64), point_vertex.astype(np.int64),
                    centre, scale, dropped)
+
+
+def _distinct_rows(keys):
+    """``np.unique(keys, axis=0, return_index=True, return_inverse=True)[1:]`` for an
+    ``(n, 3)`` int array, by a lexicographic sort (0.19 s where ``np.unique`` took 0.50 s
+    for 856k points): the first row of each distinct key in key order, and each row's key."""
+    order = np.lexsort((keys[:, 2], keys[:, 1], keys[:, 0]))
+    ordered = keys[order]
+    starts = np.r_[True, (ordered[1:] != ordered[:-1]).any(axis=1)] if len(keys) else np.zeros(0, bool)
+    inverse = np.empty(len(keys), dtype=np.int64)
+    inverse[order] = np.cumsum(starts) - 1
+    return order[starts], inverse
 
 
 def vertex_normals(vertices, triangles):

@@ -134,10 +134,17 @@ def intake(mesh, *, options):
     return surface
 
 
-def proxy(surface, *, options):
+def _stepped(progress, message):
+    """A ``progress(done, total)`` for a geometry loop, drawn with ``message`` (or None)."""
+    if progress is None:
+        return None
+    return lambda done, total: progress(done, total, f"{message}: {done:,} of {total:,}")
+
+
+def proxy(surface, *, options, progress=None):
     """The surface the rig is computed on: the body shells (loose ones left out), simplified
     when the body has many vertices (see :mod:`kinskel_usd.geometry.proxy`)."""
-    body = body_proxy(surface.vertices, surface.triangles)
+    body = body_proxy(surface.vertices, surface.triangles, progress=progress)
     if body.loose_shells:
         warnings.warn(f"{body.loose_shells} loose shell(s) ({body.loose_area:.1%} of the surface: "
                       "bits, a floor, a flat patch) follow the nearest body part")
@@ -249,7 +256,7 @@ def leaf_lengths(vertices, labels, frames, parents):
 
 
 def skeleton(mesh, markers, surface, skin_surface, placement, joints, joint_frames_, skin, *,
-             options):
+             options, progress=None):
     """The skeleton in the input's units with its joints ordered parents first, and the
     weights per input point (from the proxy's closest point where the rig was computed on
     a proxy)."""
@@ -266,7 +273,8 @@ def skeleton(mesh, markers, surface, skin_surface, placement, joints, joint_fram
                                           skin.indices, skin.weights,
                                           surface.to_normalised(mesh.points), len(order),
                                           max_influences=skin.indices.shape[1],
-                                          within=ON_THE_PROXY)
+                                          within=ON_THE_PROXY,
+                                          progress=_stepped(progress, "weights to every point"))
         per_point = SkinWeights(new_index[indices], values)
     else:
         per_point = SkinWeights(new_index[skin.indices[surface.point_vertex]],
@@ -284,7 +292,7 @@ def skeleton(mesh, markers, surface, skin_surface, placement, joints, joint_fram
 #: The rig's stages, in order (see the module docstring).
 RIG_STAGES = (
     Stage("intake", intake, ("mesh",)),
-    Stage("proxy", proxy, ("intake",)),
+    Stage("proxy", proxy, ("intake",), reports_progress=True),
     Stage("markers", complete_markers, ("mesh", "proxy", "given", "up"),
           option_fields=("propose", "front")),
     Stage("roles", marker_roles, ("markers",)),
@@ -297,7 +305,7 @@ RIG_STAGES = (
     Stage("weights", weights, ("proxy", "contract", "tree", "frames"),
           option_fields=("weights", "max_influences"), reports_progress=True),
     Stage("skeleton", skeleton, ("mesh", "markers", "intake", "proxy", "place", "tree", "frames",
-                                 "weights")),
+                                 "weights"), reports_progress=True),
 )
 
 
