@@ -77,10 +77,18 @@ def main():
     for label, arguments in (("--jobs 1", ["--jobs", "1"]), ("--jobs 2", ["--jobs", "2"])):
         figures[label] = run(folder, "-o", str(folder / label.strip("-").replace(" ", "")), *arguments,
                              cache=folder / f"cache{label[-1]}")
+    import dask
     from distributed import LocalCluster
 
-    with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster:
-        os.environ["KINSKEL_CACHE_DIR"] = str(folder / "cache_dask")
+    # the workers take the environment they start in: a cold cache of their own
+    os.environ["KINSKEL_CACHE_DIR"] = str(folder / "cache_dask")
+    # without Dask's MALLOC_TRIM_THRESHOLD_ for its workers, as the README advises for
+    # clusters that run kinskel (it turns off glibc's adaptive mmap threshold, and every
+    # large numpy array then costs fresh pages: 13-20 % slower here)
+    environ = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ").items()
+               if k != "MALLOC_TRIM_THRESHOLD_"}
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}), \
+            LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster:
         figures["Dask, 2 local workers"] = run(folder, "-o", str(folder / "dask"), "--scheduler",
                                                cluster.scheduler_address, cache=folder / "cache_dask")
     figures["rerun, nothing changed"] = run(folder, "-o", str(folder / "jobs2"), "--jobs", "2",

@@ -171,14 +171,26 @@ def _on_dask(items, known, scheduler, retries, force, progress, total):
     with dask.config.set({"distributed.scheduler.allowed-failures": retries}):
         client = Client(scheduler, timeout="30s")
     try:
-        futures = {}
+        # a character's retargets are sent once its rig is back, as plain data: a retarget
+        # that waited on the rig's future would be kept on the worker holding it, and one
+        # worker would get all of a character's clips
+        later = {}
         for item in items:
-            after = (futures.get(item["after"]) or known.get(item["after"])) if item.get("after") else None
-            futures[item["id"]] = client.submit(run_item, item, force, after, pure=False,
-                                                key=f"kinskel-{item['id']}-{time.time_ns()}")
-        results = dict(known)
-        for future in as_completed(list(futures.values())):
-            key = next(k for k, f in futures.items() if f is future)
+            if item["kind"] == "retarget" and item["after"] not in known:
+                later.setdefault(item["after"], []).append(item)
+        results, keys = dict(known), {}
+
+        def send(item):
+            after = results.get(item["after"]) if item.get("after") else None
+            future = client.submit(run_item, item, force, after, pure=False,
+                                   key=f"kinskel-{item['id']}-{time.time_ns()}")
+            keys[future.key] = item["id"]
+            return future
+
+        running = as_completed([send(i) for i in items
+                                if i["kind"] == "rig" or i["after"] in known])
+        for future in running:
+            key = keys[future.key]
             try:
                 results[key] = future.result()
             except Exception as error:  # noqa: BLE001 - KilledWorker and the like
@@ -186,6 +198,8 @@ def _on_dask(items, known, scheduler, retries, force, progress, total):
                                 "reason": f"its worker died: {type(error).__name__}"}
             if progress:
                 progress(results[key], len(results), total)
+            for item in later.pop(key, []):
+                running.add(send(item))
         return results
     finally:
         client.close()
