@@ -258,3 +258,47 @@ def test_drag_and_propose_a_deleted_marker_rig_and_retarget_a_clip_from_the_fold
         assert _state(browser)["frames"] > 100
     finally:
         server.shutdown()
+
+
+def test_a_bad_upload_gets_a_message_in_the_page_and_the_server_keeps_serving(browser, files,
+                                                                               tmp_path):
+    from selenium.webdriver.common.by import By
+
+    demo, humanoid = files
+    folder = tmp_path / "asset"
+    folder.mkdir()
+    shutil.copy(humanoid, folder / "humanoid.usda")
+    shutil.copy(demo.parent / "walk.bvh", folder / "walk.bvh")
+    uploads = tmp_path / "uploads"
+    uploads.mkdir()
+    broken = uploads / "broken.bvh"
+    broken.write_text("HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n")  # cut off mid-hierarchy
+    not_bvh = uploads / "notes.bvh"
+    not_bvh.write_bytes(b"\x89PNG\r\n\x1a\n not a motion at all")
+    server, url = _serve(folder / "humanoid.usda")
+    try:
+        browser.get(url)
+        _state(browser)
+        message = browser.find_element(By.ID, "message")
+        for bad in (broken, not_bvh):
+            browser.execute_script("document.getElementById('message').textContent = ''")
+            browser.find_element(By.ID, "upload").send_keys(str(bad))
+            browser.find_element(By.ID, "retarget").click()
+            end = time.time() + 30
+            while time.time() < end and not message.text:
+                time.sleep(0.2)
+            text = message.text
+            assert bad.name in text and "\n" not in text.strip(), text  # one line, naming it
+            assert _state(browser)["frames"] <= 1  # nothing was put on the body
+        # the server still serves: the folder's own clip retargets from the same page
+        browser.execute_script("document.getElementById('upload').value = ''")
+        browser.find_element(By.ID, "rig").click()
+        end = time.time() + 60
+        while time.time() < end and not _state(browser)["joints"]:
+            time.sleep(0.3)
+        browser.find_element(By.ID, "retarget").click()
+        while time.time() < end and _state(browser)["frames"] < 2:
+            time.sleep(0.3)
+        assert _state(browser)["frames"] > 100
+    finally:
+        server.shutdown()
