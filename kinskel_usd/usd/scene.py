@@ -47,10 +47,7 @@ def scene_of(stage, *, mesh=None):
     out["bind"] = [(np.array(m) @ skeleton_to_world).T.tolist() for m in bind]
     for target in binding.GetSkinningTargets():
         if target.GetPrim().GetPath() == prim.GetPath():
-            indices, weights = target.ComputeJointInfluences()
-            size = target.GetNumInfluencesPerComponent()
-            out["indices"] = np.array(indices).reshape(-1, size).tolist()
-            out["weights"] = np.array(weights).reshape(-1, size).tolist()
+            out.update(_skinning(target, skeleton, skeleton_to_world))
     animation = skeleton.GetAnimQuery()
     if animation:
         times = animation.GetJointTransformTimeSamples() or []
@@ -58,3 +55,26 @@ def scene_of(stage, *, mesh=None):
             world = skeleton.ComputeJointWorldTransforms(UsdGeom.XformCache(time))
             out["frames"].append([np.array(m).T.tolist() for m in world])
     return out
+
+
+def _skinning(target, skeleton, skeleton_to_world):
+    """A bound mesh as UsdSkel skins it: its points through the ``geomBindTransform`` into
+    the skeleton's space, placed where the skeleton is (a skinned prim's own transform is
+    not used), and its influences per point (a rigidly bound prim's one joint given to
+    every point) as indices into the skeleton's joint order (the mesh may list its own
+    ``skel:joints``; a joint the skeleton lacks weighs nothing)."""
+    local = np.array(UsdGeom.Mesh(target.GetPrim()).GetPointsAttr().Get(), dtype=np.float64)
+    geom_bind = np.array(target.GetGeomBindTransform())  # row vectors, like every Gf matrix
+    points = (np.c_[local, np.ones(len(local))] @ geom_bind @ skeleton_to_world)[:, :3]
+    indices, weights = target.ComputeVaryingJointInfluences(len(local))
+    size = target.GetNumInfluencesPerComponent()
+    indices = np.array(indices, dtype=np.int64).reshape(-1, size)
+    weights = np.array(weights, dtype=np.float64).reshape(-1, size)
+    order = target.GetJointOrder()
+    if order:
+        index_of = {str(j): i for i, j in enumerate(skeleton.GetJointOrder())}
+        remap = np.array([index_of.get(str(j), -1) for j in order], dtype=np.int64)
+        indices = remap[indices]
+        weights[indices < 0] = 0.0
+        indices[indices < 0] = 0
+    return {"points": points.tolist(), "indices": indices.tolist(), "weights": weights.tolist()}

@@ -302,3 +302,31 @@ def test_a_bad_upload_gets_a_message_in_the_page_and_the_server_keeps_serving(br
         assert _state(browser)["frames"] > 100
     finally:
         server.shutdown()
+
+
+def test_the_page_opens_a_usdskel_file_kinskel_did_not_write(browser, tmp_path):
+    from pxr import Usd
+
+    from foreign_usdskel import FRAMES, write_foreign_usdskel
+    from kinskel_usd.usd.scene import scene_of
+
+    path = write_foreign_usdskel(tmp_path / "foreign.usda")
+    expected = scene_of(Usd.Stage.Open(str(path)))
+    server, url = _serve(path)
+    try:
+        browser.get(url)
+        state = _state(browser)
+        size = np.ptp(np.array(expected["points"]), axis=0).max()
+        assert state["parents"] == {"hip": None, "knee": "hip", "ankle": "knee"}
+        assert state["frames"] == FRAMES and state["markers"] == {}
+        for name, rows in zip(expected["joints"], expected["bind"]):
+            assert np.linalg.norm(np.array(state["joints"][name]) - np.array(rows)[:3, 3]) <= 1e-4 * size
+        from selenium.webdriver.common.by import By
+
+        browser.find_element(By.ID, "play").click()  # paused: the frame shown stays
+        state = _state(browser)
+        shown = np.array(expected["frames"][state["frame"]])
+        for j, name in enumerate(expected["joints"]):
+            assert np.linalg.norm(np.array(state["posed"][name]) - shown[j][:3, 3]) <= 1e-4 * size
+    finally:
+        server.shutdown()
