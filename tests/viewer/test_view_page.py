@@ -330,3 +330,27 @@ def test_the_page_opens_a_usdskel_file_kinskel_did_not_write(browser, tmp_path):
             assert np.linalg.norm(np.array(state["posed"][name]) - shown[j][:3, 3]) <= 1e-4 * size
     finally:
         server.shutdown()
+
+
+def test_kinskel_view_prints_its_url_first_and_stops_cleanly_on_ctrl_c(files):
+    import re
+    import signal
+    import subprocess
+    import sys
+
+    demo, _ = files
+    process = subprocess.Popen([sys.executable, "-m", "kinskel_usd", "view", str(demo), "--port", "0",
+                                "--no-browser"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True)
+    try:
+        first = process.stdout.readline().strip()
+        match = re.fullmatch(r"kinskel view: (http://127\.0\.0\.1:\d+/\?token=[\w-]+)", first)
+        assert match, first
+        url = match.group(1)
+        assert _get(url, "/?token=" + url.split("token=")[1])[0] == 200
+        assert _get(url, "/")[0] == 403
+        process.send_signal(signal.SIGINT)
+        assert process.wait(timeout=30) == 0
+        assert "Traceback" not in process.stderr.read()
+    finally:
+        process.kill()
