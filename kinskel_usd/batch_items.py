@@ -108,12 +108,17 @@ def plan(manifest, outdir):
     return items
 
 
-def run_item(item, force=False, after=None):
+def run_item(item, force=False, after=None, retries=None):
     """Run one item (in a worker): ``{"id", "status", "output", "seconds", "warnings",
-    "reason"?}``, status ``done``, ``skipped`` or ``failed``."""
+    "reason"?}``, status ``done``, ``skipped`` or ``failed``. With ``retries``, an item that
+    workers have started more than ``retries + 1`` times (its earlier workers died: counted
+    on disk, beside the outputs) fails without running, whoever sent it again."""
     started = time.perf_counter()
     report = {"id": item["id"], "kind": item["kind"], "output": item["output"], "warnings": []}
     _count_attempt(item)
+    if retries is not None and attempts(item) > retries + 1:
+        return {**report, "status": "failed", "seconds": 0.0,
+                "reason": f"its worker died {times(attempts(item) - 1)}"}
     if after is not None and after["status"] == "failed":
         return {**report, "status": "failed", "seconds": 0.0,
                 "reason": f"its character's rig failed: {after.get('reason', '')}"}
@@ -181,6 +186,8 @@ def expected_digest(item, source=None):
 
 def up_to_date(item, source=None):
     """Whether the item's output already records the digest it would write."""
+    if not Path(item["output"]).is_file():
+        return False  # nothing to read (and USD not even imported: a fresh batch starts at once)
     from .usd.output import recorded_digest
 
     if item["kind"] == "rig" and source is None and Path(item["input"]).suffix.lower() in MESH_SUFFIXES:
@@ -210,6 +217,11 @@ def _count_attempt(item):
     file.parent.mkdir(parents=True, exist_ok=True)
     with open(file, "a") as stream:
         stream.write("x")
+
+
+def times(count):
+    """``"once"``, ``"2 times"`` …"""
+    return "once" if count == 1 else f"{count} times"
 
 
 def attempts(item):

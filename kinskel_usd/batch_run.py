@@ -14,7 +14,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
-from .batch_items import attempts, attempts_file, commands, plan, run_item, up_to_date
+from .batch_items import attempts, attempts_file, commands, plan, run_item, times, up_to_date
 from .errors import BadInputError
 from .files import write_text
 
@@ -138,7 +138,7 @@ def _on_processes(items, known, jobs, retries, force, progress, total):
                     tries[key] = tries.get(key, 0) + 1
                     if tries[key] > retries:
                         results[key] = {"id": key, "status": "failed",
-                                        "reason": f"its worker died {tries[key]} times"}
+                                        "reason": f"its worker died {times(tries[key])}"}
                     else:
                         waiting.append(by_id[key])
                     continue
@@ -160,8 +160,10 @@ def _on_processes(items, known, jobs, retries, force, progress, total):
 
 
 def _on_dask(items, known, scheduler, retries, force, progress, total):
-    """Items on a Dask distributed cluster: the scheduler sends an item again when its
-    worker dies (up to ``retries`` times more, through ``allowed-failures``)."""
+    """Items on a Dask distributed cluster. An item whose worker died is sent again, by the
+    scheduler (its own ``allowed-failures``) or, once that gives up, from here, until
+    workers have started it ``retries + 1`` times; the worker counts the starts on disk
+    and refuses one more, so ``retries`` holds whatever the scheduler's setting."""
     try:
         import dask
         from distributed import Client, as_completed
@@ -178,11 +180,11 @@ def _on_dask(items, known, scheduler, retries, force, progress, total):
         for item in items:
             if item["kind"] == "retarget" and item["after"] not in known:
                 later.setdefault(item["after"], []).append(item)
-        results, keys = dict(known), {}
+        results, keys, by_id = dict(known), {}, {item["id"]: item for item in items}
 
         def send(item):
             after = results.get(item["after"]) if item.get("after") else None
-            future = client.submit(run_item, item, force, after, pure=False,
+            future = client.submit(run_item, item, force, after, retries, pure=False,
                                    key=f"kinskel-{item['id']}-{time.time_ns()}")
             keys[future.key] = item["id"]
             return future
@@ -194,8 +196,12 @@ def _on_dask(items, known, scheduler, retries, force, progress, total):
             try:
                 results[key] = future.result()
             except Exception as error:  # noqa: BLE001 - KilledWorker and the like
+                if attempts(by_id[key]) <= retries:
+                    running.add(send(by_id[key]))
+                    continue
                 results[key] = {"id": key, "status": "failed",
-                                "reason": f"its worker died: {type(error).__name__}"}
+                                "reason": f"its worker died {times(attempts(by_id[key]))} "
+                                          f"({type(error).__name__})"}
             if progress:
                 progress(results[key], len(results), total)
             for item in later.pop(key, []):

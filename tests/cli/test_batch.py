@@ -177,7 +177,10 @@ def test_on_a_dask_local_cluster_and_on_scheduler_and_worker_processes(library, 
             process.wait(timeout=30)
 
 
-def test_a_killed_dask_worker_is_retried(library, tmp_path, monkeypatch):
+@pytest.mark.parametrize("allowed, retries", [(0, 2), (3, 0)],
+                         ids=["a scheduler that never resends", "a scheduler that resends"])
+def test_a_killed_dask_worker_is_retried_as_many_times_as_asked(library, tmp_path, monkeypatch,
+                                                                 allowed, retries):
     pytest.importorskip("distributed")
     import threading
 
@@ -188,7 +191,7 @@ def test_a_killed_dask_worker_is_retried(library, tmp_path, monkeypatch):
 
     monkeypatch.setenv("KINSKEL_CACHE_DIR", str(tmp_path / "cold"))  # rigs that take a while
     outdir = tmp_path / "out"
-    with dask.config.set({"distributed.scheduler.allowed-failures": 2}):
+    with dask.config.set({"distributed.scheduler.allowed-failures": allowed}):
         with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                           dashboard_address=None) as cluster:
             workers = [w.process.pid for w in cluster.workers.values()]
@@ -201,9 +204,14 @@ def test_a_killed_dask_worker_is_retried(library, tmp_path, monkeypatch):
                 os.kill(workers[0], signal.SIGKILL)
 
             threading.Thread(target=kill_when_a_rig_starts, daemon=True).start()
-            report = kinskel_usd.batch(library / "manifest.json", outdir,
+            report = kinskel_usd.batch(library / "manifest.json", outdir, retries=retries,
                                        scheduler=cluster.scheduler_address)
-    assert (report["done"], report["failed"]) == (6, 0)
-    assert sum(item["retries"] for item in report["items"]) >= 1
-    for item in report["items"]:
-        assert_valid_usdskel(item["output"])
+    if retries:  # sent again from kinskel's side: the scheduler gave up at once
+        assert (report["done"], report["failed"]) == (6, 0)
+        assert sum(item["retries"] for item in report["items"]) >= 1
+        for item in report["items"]:
+            assert_valid_usdskel(item["output"])
+    else:  # the scheduler sent it again, and its new worker refused it
+        died = [item for item in report["items"] if "its worker died once" in item.get("reason", "")]
+        assert died and report["failed"] >= 1 and report["done"] >= 1, report["items"]
+        assert all(not Path(item["output"]).exists() for item in died)
