@@ -216,17 +216,22 @@ def test_the_server_lets_in_only_its_token_and_its_folder(files, tmp_path):
         server.shutdown()
 
 
-def test_drag_and_propose_a_deleted_marker_rig_and_retarget_a_clip_from_the_folder(browser, files,
-                                                                                  tmp_path):
-    from selenium.webdriver.common.action_chains import ActionChains
-    from selenium.webdriver.common.by import By
-
+def _asset_with_a_clip(files, tmp_path):
+    """The demo's unrigged humanoid in a folder of its own, with the walk beside it."""
     demo, humanoid = files
     folder = tmp_path / "asset"
     folder.mkdir()
     shutil.copy(humanoid, folder / "humanoid.usda")
     shutil.copy(demo.parent / "walk.bvh", folder / "walk.bvh")
-    server, url = _serve(folder / "humanoid.usda")
+    return folder / "humanoid.usda"
+
+
+def test_drag_and_propose_a_deleted_marker_rig_and_retarget_a_clip_from_the_folder(browser, files,
+                                                                                  tmp_path):
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+
+    server, url = _serve(_asset_with_a_clip(files, tmp_path))
     try:
         browser.get(url)
         before = _state(browser)["markers"]["LeftLeg"]
@@ -264,18 +269,14 @@ def test_a_bad_upload_gets_a_message_in_the_page_and_the_server_keeps_serving(br
                                                                                tmp_path):
     from selenium.webdriver.common.by import By
 
-    demo, humanoid = files
-    folder = tmp_path / "asset"
-    folder.mkdir()
-    shutil.copy(humanoid, folder / "humanoid.usda")
-    shutil.copy(demo.parent / "walk.bvh", folder / "walk.bvh")
+    asset = _asset_with_a_clip(files, tmp_path)
     uploads = tmp_path / "uploads"
     uploads.mkdir()
     broken = uploads / "broken.bvh"
     broken.write_text("HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n")  # cut off mid-hierarchy
     not_bvh = uploads / "notes.bvh"
     not_bvh.write_bytes(b"\x89PNG\r\n\x1a\n not a motion at all")
-    server, url = _serve(folder / "humanoid.usda")
+    server, url = _serve(asset)
     try:
         browser.get(url)
         _state(browser)
