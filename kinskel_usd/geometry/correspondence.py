@@ -47,6 +47,11 @@ SIDE_CHORD = 0.5
 #: cross-section: the spine lies in the back part of the trunk. Other thick joints sit in
 #: the middle. Used only when the body's facing direction is known.
 TRUNK_DEPTH = {"pelvis": 0.55, "spine": 0.65, "neck": 0.6, "head": 0.6}
+#: Two parts a gap of between these shares of the body's thickness apart at a joint are
+#: the two sides of a gap the joint sits in (see :func:`_across_the_gap`). Measured: the
+#: generated mannequin's 2 cm gaps are 0.35-0.64 of its limbs' thickness; RobotExpressive's
+#: forearm plates, whose elbow lies inside the forearm part, 0.09 apart.
+GAP_SHARES = (0.2, 0.7)
 #: The surface normal at a marker is that of its few nearest vertices.
 NORMAL_NEIGHBOURS = 4
 #: A marker farther than this from the surface (fraction of the bounding-box diagonal) warns.
@@ -75,7 +80,8 @@ class JointPlacement:
     ----------
     positions : (k, 3) float64 ndarray
     methods : tuple of str
-        ``"contracted"`` or ``"cross-section"`` per joint.
+        Per joint: ``"contracted"``, ``"contracted-tip"``, ``"cross-section"``,
+        ``"under-shin"`` or ``"gap"`` (the middle of a gap between two parts).
     seeds : list of (s,) int64 ndarrays
         The mesh vertices among each marker's k nearest that are nearer to it than to any
         other marker (at least the nearest one).
@@ -252,6 +258,12 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
         ankle = _under_the_shin(vertices, contracted, positions[shin], lines[foot], axes)
         if ankle is not None:
             positions[foot], methods[foot] = ankle, "under-shin"
+    for j in range(len(markers)):
+        if not thick_joints[j] and methods[j] != "under-shin" and lines[j][2] > 0:
+            middle = _across_the_gap(vertices, contracted, part, tree, seeds[j][0], positions[j],
+                                     lines[j][2])
+            if middle is not None:
+                positions[j], methods[j] = middle, "gap"
     # a vertex seeds only the marker it is nearest to, so that seeds never overlap on
     # coarse meshes; each marker keeps at least its nearest vertex
     nearest_marker = cKDTree(markers).query(vertices[seeds.ravel()])[1].reshape(seeds.shape)
@@ -302,6 +314,35 @@ def _under_the_shin(vertices, contracted, knee, line, axes):
     if not 0.0 < depth < 2.0 * length:  # a little past the foot: the ankle in a gap
         return None
     return entry + direction * depth
+
+
+def _across_the_gap(vertices, contracted, part, tree, seed, joint, reach):
+    """The middle of the gap between two separate parts where a joint sits at the end of
+    one of them (a mannequin's knee between thigh and shin), or None.
+
+    The marker's part and the nearest other part must both come within ``reach`` (the
+    body's thickness along the viewing line) of the joint without touching, a gap of
+    ``GAP_SHARES`` of ``reach`` between them (a narrower one is a socket the joint turns
+    in, inside one part), and the gap must run along the limb (within
+    acos(``ALONG_CURVE``) of the part's contracted curve there): the joint goes to the
+    middle of the closest pair of their vertices. Parts that touch or pass into each other,
+    or a plate beside the limb (a robot's knee cap), keep the joint where it is.
+    """
+    near = np.asarray(tree.query_ball_point(joint, reach), dtype=np.int64)
+    own = near[part[near] == part[seed]]
+    others = near[part[near] != part[seed]]
+    if len(own) < 3 or not len(others):
+        return None
+    gaps, nearest = cKDTree(vertices[others]).query(vertices[own])
+    closest = int(np.argmin(gaps))
+    if not GAP_SHARES[0] * reach < gaps[closest] < GAP_SHARES[1] * reach:
+        return None
+    a, b = vertices[own[closest]], vertices[others[nearest[closest]]]
+    curve = contracted[own] - contracted[own].mean(axis=0)
+    along = np.linalg.svd(curve, full_matrices=False)[2][0]
+    if abs(along @ (b - a)) < ALONG_CURVE * np.linalg.norm(b - a):
+        return None
+    return (a + b) / 2
 
 
 def _viewing_line(point, normal, axes, rays, reach, outward, *, widest):

@@ -70,8 +70,13 @@ def test_generated_mannequin_and_skirt_get_the_cmu_tree(which):
     parents, error, caught = _rig(*mesh, truth)
     assert parents == CMU_PARENTS
     limbs = [error[n] for n in LIMBS]
-    # measured 2026-12-16: mannequin 0.97 % mean, 2.45 % worst (toes); skirt 0.47 %, 1.56 %
-    assert np.mean(limbs) <= 1.0 and max(limbs) <= 2.5, error
+    # measured 2026-12-16: mannequin 0.41 % mean, 1.20 % worst (a hand; the toes were 2.45 %
+    # before joints in a gap went to its middle); skirt 0.47 %, 1.56 %
+    worst = {"mannequin": 1.3, "skirt": 1.6}[which]
+    assert np.mean(limbs) <= 0.5 and max(limbs) <= worst, error
+    if which == "mannequin":  # knees, elbows and toes sit in gaps between the segments
+        in_gaps = ["LeftLeg", "RightLeg", "LeftForeArm", "RightForeArm", "LeftToeBase", "RightToeBase"]
+        assert max(error[n] for n in in_gaps) <= 0.7, error
 
 
 def test_segmented_mannequin_parts_are_closed_and_apart():
