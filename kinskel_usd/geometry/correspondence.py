@@ -260,8 +260,9 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
             positions[foot], methods[foot] = ankle, "under-shin"
     for j in range(len(markers)):
         if not thick_joints[j] and methods[j] != "under-shin" and lines[j][2] > 0:
+            # a line grazing a part's rounded end is shorter than the limb is thick
             middle = _across_the_gap(vertices, contracted, part, tree, seeds[j][0], positions[j],
-                                     lines[j][2])
+                                     max(lines[j][2], 2 * distances[j, -1]))
             if middle is not None:
                 positions[j], methods[j] = middle, "gap"
     # a vertex seeds only the marker it is nearest to, so that seeds never overlap on

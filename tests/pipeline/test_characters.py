@@ -70,12 +70,13 @@ def test_generated_mannequin_and_skirt_get_the_cmu_tree(which):
     parents, error, caught = _rig(*mesh, truth)
     assert parents == CMU_PARENTS
     limbs = [error[n] for n in LIMBS]
-    # measured 2026-12-16: mannequin 0.41 % mean, 1.20 % worst (a hand; the toes were 2.45 %
-    # before joints in a gap went to its middle); skirt 0.47 %, 1.56 %
-    worst = {"mannequin": 1.3, "skirt": 1.6}[which]
+    # measured 2026-12-16: mannequin 0.34 % mean, 1.11 % worst (a shoulder; the toes were
+    # 2.45 % before joints in a gap went to its middle); skirt 0.47 %, 1.56 %
+    worst = {"mannequin": 1.2, "skirt": 1.6}[which]
     assert np.mean(limbs) <= 0.5 and max(limbs) <= worst, error
-    if which == "mannequin":  # knees, elbows and toes sit in gaps between the segments
-        in_gaps = ["LeftLeg", "RightLeg", "LeftForeArm", "RightForeArm", "LeftToeBase", "RightToeBase"]
+    if which == "mannequin":  # knees, elbows, wrists and toes sit in gaps between segments
+        in_gaps = [side + joint for side in ("Left", "Right")
+                   for joint in ("Leg", "ForeArm", "Hand", "ToeBase")]
         assert max(error[n] for n in in_gaps) <= 0.7, error
 
 
