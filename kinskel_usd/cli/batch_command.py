@@ -26,20 +26,23 @@ def add_parser(sub):
 
 
 def run(args):
+    import time
+
     from ..batch_run import batch
 
-    started = []
+    started = time.perf_counter()
+    counts = {"done": 0, "skipped": 0, "failed": 0}
 
     def progress(item, done, total):
+        counts[item["status"]] = counts.get(item["status"], 0) + 1
         if args.quiet:
             return
-        import time
-
-        started.append(started[0] if started else time.perf_counter())
-        elapsed = time.perf_counter() - started[0]
-        left = elapsed / done * (total - done) if done else 0.0
+        run = counts["done"] + counts["failed"]  # skipped items take no time
+        elapsed = time.perf_counter() - started
+        left = elapsed / run * (total - done) if run else 0.0
         reason = f": {item.get('reason')}" if item["status"] == "failed" else ""
         print(f"[{done}/{total}] {item['status']:7s} {item['id']} ({item.get('seconds', 0):.1f} s; "
+              f"{counts['done']} done, {counts['skipped']} skipped, {counts['failed']} failed; "
               f"about {left:.0f} s left){reason}", file=sys.stderr, flush=True)
 
     report = batch(args.manifest, args.outdir, scheduler=args.scheduler, jobs=args.jobs,

@@ -46,6 +46,20 @@ def _report(outdir):
     return json.loads((outdir / "batch.json").read_text())
 
 
+def test_the_progress_lines_count_items_and_time_left(library, tmp_path, capsys):
+    import re
+
+    outdir = tmp_path / "out"
+    assert main(["batch", str(library / "manifest.json"), "-o", str(outdir), "--jobs", "2"]) == 0
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.startswith("[")]
+    assert len(lines) == 6
+    counted = [tuple(map(int, re.search(r"(\d+) done, (\d+) skipped, (\d+) failed", line).groups()))
+               for line in lines]
+    assert counted[-1] == (6, 0, 0) and all(sum(c) == k for k, c in enumerate(counted, 1))
+    left = [float(re.search(r"about (\d+) s left", line).group(1)) for line in lines]
+    assert left[-1] == 0 and max(left) > 0  # the estimate runs from the batch's start
+
+
 def test_a_batch_on_processes_writes_what_the_commands_write_alone(library, tmp_path):
     outdir = tmp_path / "out"
     assert main(["--quiet", "batch", str(library / "manifest.json"), "-o", str(outdir), "--jobs", "2"]) == 0
