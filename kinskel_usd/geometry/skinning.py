@@ -1,6 +1,9 @@
 """Skin weights and linear-blend skinning."""
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 
 from ..skeleton_tree import children_lists
@@ -115,16 +118,23 @@ def carried_weights(vertices, triangles, indices, weights, points, joint_count, 
     """
     surface = SurfaceIndex(vertices, triangles)
     points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+
+    def batch(start):
+        triangle, barycentric, _ = surface.closest(points[start:start + CHUNK], within=within)
+        return _interpolated(triangles[triangle], barycentric, indices, weights, joint_count,
+                             max_influences)
+
     # a batch at a time, so that the (points, joints) table stays small (a million points
-    # by 19 joints at once took twice as long)
+    # by 19 joints at once took twice as long), on the machine's cores: numpy and scipy let
+    # go of the interpreter in the heavy loops (856k points: 2.04 s alone, 1.49 s on 2 cores,
+    # the same weights)
+    starts = range(0, max(len(points), 1), CHUNK)
     parts = []
-    for start in range(0, max(len(points), 1), CHUNK):
-        batch = points[start:start + CHUNK]
-        triangle, barycentric, _ = surface.closest(batch, within=within)
-        parts.append(_interpolated(triangles[triangle], barycentric, indices, weights,
-                                   joint_count, max_influences))
-        if progress:
-            progress(start + len(batch), len(points))
+    with ThreadPoolExecutor(max_workers=min(len(starts), os.cpu_count() or 1)) as pool:
+        for start, part in zip(starts, pool.map(batch, starts)):
+            parts.append(part)
+            if progress:
+                progress(min(start + CHUNK, len(points)), len(points))
     return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
 
 
