@@ -88,8 +88,8 @@ def choose_mesh(stage, mesh_path=None):
             prim, reason = found[0], ONLY_MESH
         else:
             sizes = [_body_size(p) for p in found]
-            prim = found[int(np.argmax(sizes))]
-            closed = max(sizes)[0]
+            largest = max(range(len(found)), key=sizes.__getitem__)  # (closed, size) pairs
+            prim, closed = found[largest], sizes[largest][0]
             reason = (f"the largest {'closed ' if closed else ''}mesh of {len(found)} "
                       f"({'none is closed: by area' if not closed else 'by enclosed volume'}); "
                       "name another with --mesh")

@@ -38,12 +38,35 @@ def _skinned_as_the_page_does(scene, frame):
 
 def test_a_foreign_usdskel_file_is_drawn_as_usdskel_skins_it(tmp_path):
     stage = Usd.Stage.Open(str(write_foreign_usdskel(tmp_path / "foreign.usda")))
-    for mesh in ("/Character/Leg", "/Character/KneePad"):
-        scene = scene_of(stage, mesh=mesh)
+    for body in ("/Character/Leg", "/Character/KneePad"):
+        scene = scene_of(stage, mesh=body)
+        assert scene["mesh"] == body
         assert scene["joints"] == [j.split("/")[-1] for j in JOINTS]
         assert scene["parents"] == [-1, 0, 1] and len(scene["frames"]) == FRAMES
-        assert np.array(scene["indices"]).shape == (len(scene["points"]), np.array(scene["indices"]).shape[1])
-        for frame in range(FRAMES):
-            expected = _skinned_by_usdskel(stage, mesh, frame + 1)
-            got = _skinned_as_the_page_does(scene, frame)
-            assert np.abs(got - expected).max() < 1e-3, (mesh, frame, np.abs(got - expected).max())
+        others = {other["mesh"]: other for other in scene["others"]}
+        assert set(others) == {"/Character/Leg", "/Character/KneePad", "/Character/Stand"} - {body}
+        for drawn in [scene] + [o for o in scene["others"] if o["indices"]]:
+            influences = 4 if drawn["mesh"].endswith("Leg") else 1  # the leg's heaviest 4 of 6
+            assert np.array(drawn["indices"]).shape == (len(drawn["points"]), influences)
+            for frame in range(FRAMES):
+                expected = _skinned_by_usdskel(stage, drawn["mesh"], frame + 1)
+                got = _skinned_as_the_page_does({**scene, **drawn}, frame)
+                assert np.abs(got - expected).max() < 1e-3, (drawn["mesh"], frame)
+        stand = others["/Character/Stand"]  # bound to nothing: where it stands
+        assert not stand["indices"] and np.allclose(np.array(stand["points"]).min(axis=0), [-15, -15, -3])
+
+
+def test_the_body_is_the_largest_closed_mesh_wherever_it_stands_in_the_stage(tmp_path):
+    from kinskel_usd.usd.read import choose_mesh
+
+    stage = Usd.Stage.Open(str(write_foreign_usdskel(tmp_path / "foreign.usda")))
+    assert str(choose_mesh(stage)[0].GetPath()) == "/Character/Leg"  # volumes over 1 (cm)
+    small = Usd.Stage.CreateInMemory()  # volumes under 1, the body last
+    for name, size in (("Eye", 0.02), ("Ring", 0.05), ("Body", 0.5)):
+        mesh = UsdGeom.Mesh.Define(small, f"/C/{name}")  # a closed cube of side ``size``
+        corners = np.array([[x, y, z] for x in (0, size) for y in (0, size) for z in (0, size)])
+        mesh.CreatePointsAttr(corners.tolist())
+        quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+        mesh.CreateFaceVertexCountsAttr([4] * 6)
+        mesh.CreateFaceVertexIndicesAttr([i for q in quads for i in q])
+    assert str(choose_mesh(small)[0].GetPath()) == "/C/Body"
