@@ -1,6 +1,6 @@
 """A UsdSkel file as other tools write them, not as kinskel does: joint paths of their own,
-the mesh's own ``skel:joints`` in another order than the skeleton's, two influences per
-point, a ``geomBindTransform``, a rigidly bound prop (one joint for the whole prim), the
+the mesh's own ``skel:joints`` in another order than the skeleton's, six influences per
+point (four of them empty), a ``geomBindTransform``, a rigidly bound prop (one joint for the whole prim), the
 skeleton moved off the origin, Z up, and an animation of rotations, translations and scales
 over a few frames."""
 import numpy as np
@@ -60,10 +60,12 @@ def write_foreign_usdskel(path):
     ankle_share = np.clip((25 - z) / 15, 0, 1)
     first = np.where(ankle_share > 0, 0, 1)  # ankle, else hip
     first_weight = np.where(ankle_share > 0, ankle_share, 1 - knee_share)
-    indices = np.stack([first, np.full(len(z), 2)], axis=1)
-    weights = np.stack([first_weight, 1 - first_weight], axis=1)
-    binding.CreateJointIndicesPrimvar(False, 2).Set(Vt.IntArray(indices.ravel().tolist()))
-    binding.CreateJointWeightsPrimvar(False, 2).Set(Vt.FloatArray(weights.ravel().tolist()))
+    # six influences per point, the four empty ones first: a viewer that keeps the first
+    # four of the file's order (three.js skins with four) would drop the real ones
+    indices = np.stack([np.zeros(len(z), int)] * 4 + [first, np.full(len(z), 2)], axis=1)
+    weights = np.stack([np.zeros(len(z))] * 4 + [first_weight, 1 - first_weight], axis=1)
+    binding.CreateJointIndicesPrimvar(False, 6).Set(Vt.IntArray(indices.ravel().tolist()))
+    binding.CreateJointWeightsPrimvar(False, 6).Set(Vt.FloatArray(weights.ravel().tolist()))
     binding.CreateGeomBindTransformAttr(geom_bind)
 
     prop_points, prop_quads = _box((-3, 5, 40), (3, 9, 46), rows=1)
@@ -89,5 +91,10 @@ def write_foreign_usdskel(path):
             Vt.Vec3hArray([Gf.Vec3h(1, 1, 1), Gf.Vec3h(1, 1, 1 + 0.05 * frame)]), frame)
     UsdSkel.BindingAPI.Apply(skeleton.GetPrim()).CreateAnimationSourceRel().SetTargets(
         [animation.GetPath()])
+    loose = UsdGeom.Mesh.Define(stage, "/Character/Stand")  # bound to nothing
+    stand_points, stand_quads = _box((-15, -15, -3), (15, 15, 0), rows=1)
+    loose.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(stand_points.astype(np.float32)))
+    loose.CreateFaceVertexCountsAttr([4] * len(stand_quads))
+    loose.CreateFaceVertexIndicesAttr(stand_quads.ravel().tolist())
     stage.GetRootLayer().Save()
     return path

@@ -9,14 +9,14 @@ view.appendChild(renderer.domElement);
 const scene = new THREE.Scene();
 scene.background = new THREE.Color(0x30353d);
 const camera = new THREE.PerspectiveCamera(35, 1, 0.001, 1e6);
-const controls = new OrbitControls(camera, renderer.domElement);
+let controls = new OrbitControls(camera, renderer.domElement);
 scene.add(new THREE.HemisphereLight(0xffffff, 0x444455, 2.2));
 const sun = new THREE.DirectionalLight(0xffffff, 1.5);
 sun.position.set(1, 2, 3);
 scene.add(sun);
 
 const state = { drawn: false, data: null, frame: 0, playing: true, picked: null, markers: {},
-                sources: {}, mesh: null, bones: [], lines: null, dots: {}, height: 1 };
+                sources: {}, mesh: null, others: [], bones: [], lines: null, dots: {}, height: 1 };
 const message = (text) => { document.getElementById("message").textContent = text || ""; };
 const matrix = (rows) => new THREE.Matrix4().set(...rows.flat());
 
@@ -28,33 +28,38 @@ async function call(path, body) {
   return reply;
 }
 
+function drawn(part, material, inverses) {  // one mesh: skinned by the bones when it is bound
+  const geometry = new THREE.BufferGeometry();
+  geometry.setAttribute("position", new THREE.Float32BufferAttribute(part.points.flat(), 3));
+  geometry.setIndex(part.triangles.flat());
+  geometry.computeVertexNormals();
+  if (!inverses || part.weights.length !== part.points.length) return new THREE.Mesh(geometry, material);
+  const index = [], weight = [];
+  part.indices.forEach((row, i) => {
+    for (let k = 0; k < 4; k++) { index.push(row[k] ?? 0); weight.push(part.weights[i][k] ?? 0); }
+  });
+  geometry.setAttribute("skinIndex", new THREE.Uint16BufferAttribute(index, 4));
+  geometry.setAttribute("skinWeight", new THREE.Float32BufferAttribute(weight, 4));
+  const mesh = new THREE.SkinnedMesh(geometry, material);
+  mesh.bind(new THREE.Skeleton(state.bones, inverses), new THREE.Matrix4());
+  return mesh;
+}
+
 function build(data) {
   if (state.mesh) { scene.remove(state.mesh); scene.remove(state.lines); }
+  state.others.forEach((other) => scene.remove(other));
   Object.values(state.dots).forEach((dot) => scene.remove(dot));
   state.data = data;
-  const geometry = new THREE.BufferGeometry();
-  geometry.setAttribute("position", new THREE.Float32BufferAttribute(data.points.flat(), 3));
-  geometry.setIndex(data.triangles.flat());
-  geometry.computeVertexNormals();
   const material = new THREE.MeshStandardMaterial({ color: 0xc8b8a8, roughness: 0.8, side: THREE.DoubleSide });
-  const skinned = data.joints.length > 0 && data.weights.length === data.points.length;
-  if (skinned) {
-    const index = [], weight = [];
-    data.indices.forEach((row, i) => {
-      for (let k = 0; k < 4; k++) { index.push(row[k] ?? 0); weight.push(data.weights[i][k] ?? 0); }
-    });
-    geometry.setAttribute("skinIndex", new THREE.Uint16BufferAttribute(index, 4));
-    geometry.setAttribute("skinWeight", new THREE.Float32BufferAttribute(weight, 4));
-    const root = new THREE.Group();
-    state.bones = data.joints.map(() => { const b = new THREE.Bone(); b.matrixAutoUpdate = false; root.add(b); return b; });
-    const inverses = data.bind.map((rows) => matrix(rows).invert());
-    state.mesh = new THREE.SkinnedMesh(geometry, material);
-    state.mesh.add(root);
-    state.mesh.bind(new THREE.Skeleton(state.bones, inverses), new THREE.Matrix4());
-  } else {
-    state.mesh = new THREE.Mesh(geometry, material);
-    state.bones = [];
-  }
+  const root = new THREE.Group();
+  state.bones = data.joints.map(() => { const b = new THREE.Bone(); b.matrixAutoUpdate = false; root.add(b); return b; });
+  const inverses = data.joints.length ? data.bind.map((rows) => matrix(rows).invert()) : null;
+  state.mesh = drawn(data, material, inverses);
+  state.mesh.add(root);  // the bones live under the body; the other meshes share them
+  const others = new THREE.MeshStandardMaterial({ color: 0x8d99a6, roughness: 0.6, side: THREE.DoubleSide });
+  state.others = (data.others || []).map((part) => drawn(part, others, inverses));
+  state.others.forEach((other) => scene.add(other));
+  const geometry = state.mesh.geometry;
   scene.add(state.mesh);
   state.lines = new THREE.LineSegments(new THREE.BufferGeometry(),
                                        new THREE.LineBasicMaterial({ color: 0xffd166, depthTest: false }));
@@ -64,7 +69,11 @@ function build(data) {
   const box = geometry.boundingBox, size = box.getSize(new THREE.Vector3()), centre = box.getCenter(new THREE.Vector3());
   state.height = Math.max(size.x, size.y, size.z);
   const up = data.up === "Z" ? new THREE.Vector3(0, 0, 1) : new THREE.Vector3(0, 1, 0);
-  camera.up.copy(up);
+  if (!camera.up.equals(up)) {  // the orbit turns about the up axis the controls were made with
+    camera.up.copy(up);
+    controls.dispose();
+    controls = new OrbitControls(camera, renderer.domElement);
+  }
   if (!state.drawn) {
     const away = data.up === "Z" ? new THREE.Vector3(0, -1, 0) : new THREE.Vector3(0, 0, 1);
     camera.position.copy(centre).addScaledVector(away, 2.6 * state.height);
@@ -290,7 +299,7 @@ window.kinskel = {
       joints: Object.fromEntries(data.joints.map((n, j) => [n, position(data.bind[j])])),
       posed: Object.fromEntries(data.joints.map((n, j) => [n, position(posed[j])])),
       parents: Object.fromEntries(data.joints.map((n, j) => [n, data.parents[j] >= 0 ? data.joints[data.parents[j]] : null])),
-      frame: state.frame, frames: data.frames.length,
+      frame: state.frame, frames: data.frames.length, meshes: state.mesh ? 1 + state.others.length : 0,
     });
   },
   project(point) {  // CSS pixels in the window of a world point, for tests and scripts

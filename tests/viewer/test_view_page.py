@@ -320,6 +320,7 @@ def test_the_page_opens_a_usdskel_file_kinskel_did_not_write(browser, tmp_path):
         size = np.ptp(np.array(expected["points"]), axis=0).max()
         assert state["parents"] == {"hip": None, "knee": "hip", "ankle": "knee"}
         assert state["frames"] == FRAMES and state["markers"] == {}
+        assert state["meshes"] == 3  # the leg, its rigidly bound knee pad, the loose stand
         for name, rows in zip(expected["joints"], expected["bind"]):
             assert np.linalg.norm(np.array(state["joints"][name]) - np.array(rows)[:3, 3]) <= 1e-4 * size
         from selenium.webdriver.common.by import By
