@@ -54,7 +54,7 @@ def rig(stage, *, markers=None, mesh=None, options=None, progress=None, up=None)
         No usable mesh, too few markers, a bad markers file, a mesh that is not a
         standing humanoid when markers are to be proposed.
     """
-    from .usd.character import write_character_rig
+    from .usd.character import record_markers, write_character_rig
     from .usd.read import ONLY_MESH, choose_mesh, read_markers, read_mesh, stage_name, up_vector
     from .usd.write import skel_root_path
 
@@ -78,6 +78,7 @@ def rig(stage, *, markers=None, mesh=None, options=None, progress=None, up=None)
             raise NotHumanoidError(f"{stage_name(stage)}: {error}", error.part) from None
         started = time.perf_counter()
         paths, bound, skipped = write_character_rig(stage, prim, result)
+        record_markers(stage, prim, result.markers)
     report = result.report
     report.timings = {"read": read_time, **report.timings, "author": time.perf_counter() - started}
     report.warnings = caught

@@ -102,6 +102,8 @@ class MeshRig:
         The cleaned body surface the weights were computed on (normalised units).
     surface_weights : SkinWeights
         Per surface vertex, joints in skeleton order.
+    markers : Markers
+        The markers the rig was made from: the given ones and any proposed.
     """
 
     skeleton: Skeleton
@@ -110,6 +112,7 @@ class MeshRig:
     report: RigReport
     surface: object = None
     surface_weights: SkinWeights = None
+    markers: Markers = None
 
     def carried_weights(self, points, max_influences=4):
         """Weights for other points (clothes, eyes, hair cards), from the closest point of
@@ -286,7 +289,8 @@ def skeleton(mesh, markers, surface, skin_surface, placement, joints, joint_fram
          "source": markers.sources[j], "confidence": round(float(markers.confidence[j]), 3)}
         for i, j in enumerate(order)]
     return MeshRig(Skeleton(names, parents, world), tuple(markers.names[j] for j in order),
-                   per_point, report, skin_surface, SkinWeights(new_index[skin.indices], skin.weights))
+                   per_point, report, skin_surface, SkinWeights(new_index[skin.indices], skin.weights),
+                   markers)
 
 
 #: The rig's stages, in order (see the module docstring).

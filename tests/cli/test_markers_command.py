@@ -89,6 +89,11 @@ def test_rig_without_markers_proposes_them_and_says_so(bare_body, tmp_path, caps
     assert len(joints) == 19 and {j["source"] for j in joints} == {"auto"}
     assert all(0 <= j["confidence"] <= 1 for j in joints)
     assert_valid_usdskel(output)
+    # the rig's output holds the proposals it was made from, as marker prims
+    written = _markers(output)
+    assert set(written) == set(PROPOSED_NAMES) and {s for s, _, _ in written.values()} == {"auto"}
+    assert {n: round(c, 3) for n, (_, c, _) in written.items()} == {
+        j["marker"]: j["confidence"] for j in joints}
     # the proposals written by `kinskel markers` rig to the same skeleton
     marked, again = tmp_path / "marked.usda", tmp_path / "again.usda"
     assert main(["--quiet", "markers", str(bare), "-o", str(marked)]) == 0
@@ -98,6 +103,21 @@ def test_rig_without_markers_proposes_them_and_says_so(bare_body, tmp_path, caps
     second = {j["name"]: j["position"] for j in json.loads((tmp_path / "again.json").read_text())["joints"]}
     assert first.keys() == second.keys()
     assert max(np.linalg.norm(np.subtract(first[n], second[n])) for n in first) < 1e-4
+    # the marker prims it was rigged from stay as they were: none added, none moved
+    assert {n: v[2].tolist() for n, v in _markers(again).items()} == {
+        n: v[2].tolist() for n, v in _markers(marked).items()}
+
+
+def test_rig_with_a_markers_file_writes_them_where_the_rig_took_them(bare_body, tmp_path):
+    bare, joints = bare_body
+    given = {n: (p + [0, 0, 0.05]).tolist() for n, p in joints.items() if n in PROPOSED_NAMES}
+    (tmp_path / "given.json").write_text(json.dumps(given))
+    output = tmp_path / "rigged.usda"
+    assert main(["--quiet", "rig", str(bare), "-o", str(output), "--markers",
+                 str(tmp_path / "given.json")]) == 0
+    written = _markers(output)
+    assert set(written) == set(given) and {s for s, _, _ in written.values()} == {"user"}
+    assert all(np.allclose(written[n][2], given[n]) for n in given)
 
 
 def test_a_sphere_is_refused_in_one_line_and_nothing_is_written(tmp_path, capsys):
