@@ -142,7 +142,8 @@ def named_link_gaps(vertices, labels, links, positions, parents, named):
     lies nearer another joint's cluster than to its parent's by more than that much again
     (left and right names swapped: the named parent is across the body, the real one
     touches). Separate parts far apart (a robot's floating head) do not disagree when
-    nothing else is nearer.
+    nothing else is nearer, nor does a joint whose cluster or its parent's is empty (a mesh
+    too coarse to give every joint a vertex of its own says nothing about the link).
     """
     out = []
     for child in np.flatnonzero(named & (parents >= 0)):
@@ -153,7 +154,7 @@ def named_link_gaps(vertices, labels, links, positions, parents, named):
         gaps = cluster_gaps(vertices, labels, child, len(parents))
         gaps[child] = np.inf
         gap = gaps[parent]
-        if gap > GAP_OVER_BONE * bone and gaps.min() + GAP_OVER_BONE * bone < gap:
+        if np.isfinite(gap) and gap > GAP_OVER_BONE * bone and gaps.min() + GAP_OVER_BONE * bone < gap:
             out.append((int(child), int(parent), float(gap)))
     return out
 

@@ -96,3 +96,19 @@ def test_unnamed_joints_get_roles_from_the_midline_and_touching_clusters():
     links[7, 8] = links[8, 7] = False  # the hand on a part of its own
     roles, unplaced = humanoid_roles(positions, links, vertices, axes)
     assert roles is None and unplaced == [8]
+
+
+def test_a_link_is_questioned_only_where_both_clusters_have_vertices():
+    from kinskel_usd.geometry.humanoid_tree import named_link_gaps
+
+    # vertices of joint 1 (the child) beside those of joint 2; joint 0, its named parent,
+    # got no vertex of its own (a coarse mesh) or, second, a cluster far off
+    vertices = np.array([[0.0, 0, 0], [0.1, 0, 0], [0.2, 0, 0], [0.3, 0, 0], [5.0, 0, 0]])
+    positions = np.array([[4.9, 0, 0], [0.05, 0, 0], [0.25, 0, 0]])
+    parents, named = np.array([-1, 0, 0]), np.ones(3, dtype=bool)
+    links = np.zeros((3, 3), dtype=bool)
+    empty_parent = np.array([1, 1, 2, 2, 2])
+    assert named_link_gaps(vertices, empty_parent, links, positions, parents, named) == []
+    far_parent = np.array([1, 1, 2, 2, 0])  # both children lie by each other, far from it
+    assert {(c, p) for c, p, _ in named_link_gaps(vertices, far_parent, links, positions, parents,
+                                                  named)} == {(1, 0), (2, 0)}
