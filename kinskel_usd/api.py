@@ -54,7 +54,7 @@ def rig(stage, *, markers=None, mesh=None, options=None, progress=None, up=None)
         No usable mesh, too few markers, a bad markers file, a mesh that is not a
         standing humanoid when markers are to be proposed.
     """
-    from .usd.character import record_markers, write_character_rig
+    from .usd.character import body_parts, joined, record_markers, write_character_rig
     from .usd.read import ONLY_MESH, choose_mesh, read_markers, read_mesh, stage_name, up_vector
     from .usd.write import skel_root_path
 
@@ -64,7 +64,12 @@ def rig(stage, *, markers=None, mesh=None, options=None, progress=None, up=None)
         if mesh is None and choice != ONLY_MESH:
             warnings.warn(f"body mesh: <{prim.GetPath()}>, {choice}")
         skel_root_path(prim)  # a mesh no SkelRoot can hold fails before any work
-        polygons, _ = read_mesh(prim)
+        parts = body_parts(stage, prim)
+        polygons = (read_mesh(prim)[0] if len(parts) == 1 else
+                    joined([read_mesh(part)[0] for part in parts], str(prim.GetPath())))
+        if len(parts) > 1:
+            warnings.warn(f"the body is made of {len(parts)} meshes (<{prim.GetPath()}> holds "
+                          f"less than half their surface): rigged as one")
         found = _markers(markers) if markers is not None else read_markers(stage)
         if (options or RigOptions()).propose == "never" and len(found) < MIN_MARKERS:
             raise BadInputError(f"{stage_name(stage)}: {len(found)} joint marker(s) found; a "
@@ -77,7 +82,7 @@ def rig(stage, *, markers=None, mesh=None, options=None, progress=None, up=None)
         except NotHumanoidError as error:
             raise NotHumanoidError(f"{stage_name(stage)}: {error}", error.part) from None
         started = time.perf_counter()
-        paths, bound, skipped = write_character_rig(stage, prim, result)
+        paths, bound, skipped = write_character_rig(stage, prim, result, parts)
         record_markers(stage, prim, result.markers)
     report = result.report
     report.timings = {"read": read_time, **report.timings, "author": time.perf_counter() - started}
@@ -85,6 +90,7 @@ def rig(stage, *, markers=None, mesh=None, options=None, progress=None, up=None)
     report_dict = report.as_dict()
     report_dict.update({"skel_root": str(paths.skel_root), "skeleton": str(paths.skeleton),
                         "body_mesh": str(prim.GetPath()), "body_choice": choice,
+                        "body_parts": [str(part.GetPath()) for part in parts],
                         "bound_meshes": [str(prim.GetPath())] + [str(m.GetPath()) for m in bound],
                         "unbound_meshes": [str(m.GetPath()) for m in skipped]})
     return RigResult(result.skeleton, str(paths.skel_root), str(paths.skeleton),

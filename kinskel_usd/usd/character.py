@@ -14,8 +14,15 @@ from .read import meshes, read_mesh
 from .write import skel_root_path, write_rig
 
 
-def character_meshes(stage, body):
-    """``(others, skipped)``: the meshes bound with ``body`` and those left unbound (warned)."""
+#: A body mesh holding less than this share of the surface of the meshes bound with it is
+#: one part of a body made of several meshes (a robot or a mannequin exported part by part:
+#: RobotExpressive's largest part holds 20 % of its 19 meshes' surface, the Quaternius
+#: body 99.6 % beside its eyes and brows): the rig is made on all of them together.
+BODY_SHARE = 0.5
+
+
+def _character(stage, body):
+    """``(others, skipped)``: the meshes under the body's SkelRoot and those outside it."""
     root = skel_root_path(body)
     others, skipped = [], []
     for prim in meshes(stage):
@@ -25,19 +32,68 @@ def character_meshes(stage, body):
             others.append(prim)
         else:
             skipped.append(prim)
-            warnings.warn(f"mesh <{prim.GetPath()}> is not under the SkelRoot <{root}> of the "
-                          "body; left unbound")
     return others, skipped
 
 
-def write_character_rig(stage, body, rig):
+def character_meshes(stage, body):
+    """``(others, skipped)``: the meshes bound with ``body`` and those left unbound (warned)."""
+    others, skipped = _character(stage, body)
+    root = skel_root_path(body)
+    for prim in skipped:
+        warnings.warn(f"mesh <{prim.GetPath()}> is not under the SkelRoot <{root}> of the "
+                      "body; left unbound")
+    return others, skipped
+
+
+def body_parts(stage, body):
+    """The meshes the rig is made on: ``[body]``, or the body and every mesh bound with it
+    when the body holds less than ``BODY_SHARE`` of their surface (see there)."""
+    from ..geometry.surface import triangle_areas, triangulate
+
+    others, _ = _character(stage, body)
+    if not others:
+        return [body]
+
+    def area(prim):
+        polygons, _ = read_mesh(prim)
+        return float(triangle_areas(polygons.points,
+                                    triangulate(polygons.face_counts, polygons.face_indices)[0]).sum())
+
+    areas = [area(prim) for prim in [body] + others]
+    return [body] if areas[0] >= BODY_SHARE * sum(areas) else [body] + others
+
+
+def joined(polygons, name):
+    """One :class:`~kinskel_usd.model.PolygonMesh` of several, points one after the other."""
+    from ..model import PolygonMesh
+
+    offsets = np.cumsum([0] + [len(p.points) for p in polygons])[:-1]
+    return PolygonMesh(np.concatenate([p.points for p in polygons]),
+                       np.concatenate([p.face_counts for p in polygons]),
+                       np.concatenate([p.face_indices + o for p, o in zip(polygons, offsets)]),
+                       name=name)
+
+
+def write_character_rig(stage, body, rig, parts=None):
     """Author ``rig`` (a :class:`~kinskel_usd.pipeline.rig.MeshRig`) for the body and every
-    other mesh of its character. Returns ``(RigPaths, bound prims, skipped prims)``."""
+    other mesh of its character. ``parts``: the meshes the rig was made on, the body first
+    (:func:`body_parts`), which take their own rows of its weights; the others take the
+    weights of the body's closest point. Returns ``(RigPaths, bound prims, skipped prims)``."""
+    from ..model import SkinWeights
+
+    parts = list(parts or [body])
     others, skipped = character_meshes(stage, body)
+    counts = [len(read_mesh(prim)[0].points) for prim in parts]
+    rows = np.cumsum([0] + counts)
+    own = [SkinWeights(rig.weights.indices[a:b], rig.weights.weights[a:b])
+           for a, b in zip(rows[:-1], rows[1:])]
     slots = rig.weights.indices.shape[1]
-    bound = [(prim, rig.carried_weights(read_mesh(prim)[0].points, slots)) for prim in others]
-    paths = write_rig(stage, body, rig.skeleton, rig.weights, others=bound)
-    return paths, others, skipped
+    in_parts = {str(prim.GetPath()) for prim in parts}
+    bound = list(zip(parts[1:], own[1:])) + [
+        (prim, rig.carried_weights(read_mesh(prim)[0].points, slots))
+        for prim in others if str(prim.GetPath()) not in in_parts]
+    paths = write_rig(stage, body, rig.skeleton, own[0], others=bound)
+    return paths, [prim for prim, _ in bound], skipped
 
 
 def record_markers(stage, body, markers):

@@ -92,3 +92,55 @@ def test_the_eyeball_follows_the_head_and_the_belt_the_hips(character):
         j = names.index(joint)
         rigid = rest @ (world[j] @ np.linalg.inv(bind[j]))[:3, :3].T + (world[j] @ np.linalg.inv(bind[j]))[:3, 3]
         assert np.abs(moved - rigid).max() < 0.02, mesh  # within 2 cm of moving with that joint
+
+
+def test_a_body_split_into_meshes_rigs_as_the_whole_body_does():
+    """The sample humanoid cut across into three meshes (each under half the surface, as a
+    robot's parts are): rigged as one body, to the whole body's joints, and skinned by
+    UsdSkel in a turned pose, every part's points land where the whole mesh's do."""
+    from scipy.spatial.transform import Rotation
+
+    from kinskel_usd.geometry.surface import triangulate
+
+    body, markers, _ = sample_humanoid()
+    triangles, _ = triangulate(body.face_counts, body.face_indices)
+    height = body.points[triangles].mean(axis=1)[:, 1]
+    low, high = np.quantile(height, [0.33, 0.66])
+    pieces = {"Legs": height < low, "Middle": (height >= low) & (height < high), "Top": height >= high}
+
+    def part(name, keep):
+        used = np.unique(triangles[keep])
+        index = np.full(len(body.points), -1)
+        index[used] = np.arange(len(used))
+        return MeshPart(name, PolygonMesh(body.points[used], np.full(keep.sum(), 3),
+                                          index[triangles[keep]].ravel()))
+
+    whole = Usd.Stage.CreateInMemory()
+    build_asset(whole, "Char", [MeshPart("Body", body)], markers, up_axis="Y", meters_per_unit=1)
+    alone = kinskel_usd.rig(whole)
+    split = Usd.Stage.CreateInMemory()
+    build_asset(split, "Char", [part(n, k) for n, k in pieces.items()], markers, up_axis="Y",
+                meters_per_unit=1)
+    with pytest.warns(UserWarning, match="the body is made of 3 meshes"):
+        result = kinskel_usd.rig(split)
+    assert sorted(result.report["body_parts"]) == sorted(f"/Char/{n}" for n in pieces)
+    assert np.abs(result.skeleton.bind_transforms - alone.skeleton.bind_transforms).max() < 1e-6
+    local, _ = turned_pose(result.skeleton, {"LeftUpLeg": ("X", -40), "Spine1": ("Y", 25)})
+    for stage, rig in ((whole, alone), (split, result)):
+        skel = UsdSkel.Skeleton(stage.GetPrimAtPath(rig.skeleton_path))
+        anim = UsdSkel.Animation.Define(stage, "/Char/Skel/Turn")
+        anim.CreateJointsAttr(skel.GetJointsAttr().Get())
+        anim.CreateTranslationsAttr(Vt.Vec3fArray.FromNumpy(local[:, :3, 3].astype(np.float32)))
+        anim.CreateRotationsAttr(Vt.QuatfArray.FromNumpy(
+            Rotation.from_matrix(local[:, :3, :3]).as_quat().astype(np.float32)))
+        anim.CreateScalesAttr(Vt.Vec3hArray([Gf.Vec3h(1, 1, 1)] * len(local)))
+        UsdSkel.BindingAPI.Apply(skel.GetPrim()).CreateAnimationSourceRel().SetTargets([anim.GetPath()])
+    rest = np.array(UsdGeom.Mesh(whole.GetPrimAtPath("/Char/Body")).GetPointsAttr().Get(), dtype=np.float64)
+    posed = dict(zip(map(tuple, np.round(rest, 5)),
+                     _skinned(whole, "/Char/Body", alone.skeleton_path, Usd.TimeCode.Default())))
+    for name in pieces:
+        mesh = f"/Char/{name}"
+        points = np.array(UsdGeom.Mesh(split.GetPrimAtPath(mesh)).GetPointsAttr().Get(), dtype=np.float64)
+        moved = _skinned(split, mesh, result.skeleton_path, Usd.TimeCode.Default())
+        expected = np.array([posed[tuple(p)] for p in np.round(points, 5)])
+        assert np.abs(moved - expected).max() < 1e-4, mesh
