@@ -55,7 +55,7 @@ def rig(stage, *, markers=None, mesh=None, options=None, progress=None, up=None)
         standing humanoid when markers are to be proposed.
     """
     from .usd.character import body_parts, joined, record_markers, write_character_rig
-    from .usd.read import ONLY_MESH, choose_mesh, read_markers, read_mesh, stage_name, up_vector
+    from .usd.read import ONLY_MESH, choose_mesh, read_markers, stage_name, up_vector
     from .usd.write import skel_root_path
 
     started = time.perf_counter()
@@ -65,8 +65,8 @@ def rig(stage, *, markers=None, mesh=None, options=None, progress=None, up=None)
             warnings.warn(f"body mesh: <{prim.GetPath()}>, {choice}")
         skel_root_path(prim)  # a mesh no SkelRoot can hold fails before any work
         parts = body_parts(stage, prim)
-        polygons = (read_mesh(prim)[0] if len(parts) == 1 else
-                    joined([read_mesh(part)[0] for part in parts], str(prim.GetPath())))
+        polygons = (parts[0][1] if len(parts) == 1 else
+                    joined([part for _, part in parts], str(prim.GetPath())))
         if len(parts) > 1:
             warnings.warn(f"the body is made of {len(parts)} meshes (<{prim.GetPath()}> holds "
                           f"less than half their surface): rigged as one")
@@ -90,7 +90,7 @@ def rig(stage, *, markers=None, mesh=None, options=None, progress=None, up=None)
     report_dict = report.as_dict()
     report_dict.update({"skel_root": str(paths.skel_root), "skeleton": str(paths.skeleton),
                         "body_mesh": str(prim.GetPath()), "body_choice": choice,
-                        "body_parts": [str(part.GetPath()) for part in parts],
+                        "body_parts": [str(part.GetPath()) for part, _ in parts],
                         "bound_meshes": [str(prim.GetPath())] + [str(m.GetPath()) for m in bound],
                         "unbound_meshes": [str(m.GetPath()) for m in skipped]})
     return RigResult(result.skeleton, str(paths.skel_root), str(paths.skeleton),

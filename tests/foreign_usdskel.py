@@ -4,7 +4,7 @@ point (four of them empty), a ``geomBindTransform``, a rigidly bound prop (one j
 skeleton moved off the origin, Z up, and an animation of rotations, translations and scales
 over a few frames."""
 import numpy as np
-from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel, Vt
+from pxr import Gf, Usd, UsdGeom, UsdSkel, Vt
 
 JOINTS = ("hip", "hip/knee", "hip/knee/ankle")
 FRAMES = 4

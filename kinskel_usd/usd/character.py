@@ -46,21 +46,18 @@ def character_meshes(stage, body):
 
 
 def body_parts(stage, body):
-    """The meshes the rig is made on: ``[body]``, or the body and every mesh bound with it
-    when the body holds less than ``BODY_SHARE`` of their surface (see there)."""
+    """The meshes the rig is made on, as ``(prim, PolygonMesh in world space)`` pairs, the
+    body first: the body alone, or the body and every mesh bound with it when the body
+    holds less than ``BODY_SHARE`` of their surface (see there)."""
     from ..geometry.surface import triangle_areas, triangulate
 
     others, _ = _character(stage, body)
+    parts = [(prim, read_mesh(prim)[0]) for prim in [body] + others]
     if not others:
-        return [body]
-
-    def area(prim):
-        polygons, _ = read_mesh(prim)
-        return float(triangle_areas(polygons.points,
-                                    triangulate(polygons.face_counts, polygons.face_indices)[0]).sum())
-
-    areas = [area(prim) for prim in [body] + others]
-    return [body] if areas[0] >= BODY_SHARE * sum(areas) else [body] + others
+        return parts
+    areas = [float(triangle_areas(p.points, triangulate(p.face_counts, p.face_indices)[0]).sum())
+             for _, p in parts]
+    return parts[:1] if areas[0] >= BODY_SHARE * sum(areas) else parts
 
 
 def joined(polygons, name):
@@ -81,10 +78,10 @@ def write_character_rig(stage, body, rig, parts=None):
     weights of the body's closest point. Returns ``(RigPaths, bound prims, skipped prims)``."""
     from ..model import SkinWeights
 
-    parts = list(parts or [body])
+    parts = parts or [(body, read_mesh(body)[0])]
     others, skipped = character_meshes(stage, body)
-    counts = [len(read_mesh(prim)[0].points) for prim in parts]
-    rows = np.cumsum([0] + counts)
+    rows = np.cumsum([0] + [len(polygons.points) for _, polygons in parts])
+    parts = [prim for prim, _ in parts]
     own = [SkinWeights(rig.weights.indices[a:b], rig.weights.weights[a:b])
            for a, b in zip(rows[:-1], rows[1:])]
     slots = rig.weights.indices.shape[1]
