@@ -85,7 +85,7 @@ def propose_markers_file(input_path, output_path, *, markers=None, mesh=None, up
     MarkersResult
     """
     from .api import write_report
-    from .usd.asset import define_markers
+    from .usd.character import record_markers
     from .usd.output import output_stage, save_output
     from .usd.read import choose_mesh
 
@@ -94,15 +94,9 @@ def propose_markers_file(input_path, output_path, *, markers=None, mesh=None, up
     with recorded_warnings() as caught:
         polygons, given, up, _ = _inputs(stage, markers, mesh, up)
         found = _proposed(polygons, given, up, front, stage)
-        # the stage's own marker prims stay as they are; a file's markers become prims
-        new = list(range(0 if markers is not None else len(given), len(found)))
-        body, _ = choose_mesh(stage, mesh)
-        default = stage.GetDefaultPrim()
-        root = default.GetPath() if default else body.GetPath().GetPrefixes()[0]
-        define_markers(stage, root, Markers(tuple(found.names[j] for j in new),
-                                            found.positions[new],
-                                            tuple(found.sources[j] for j in new),
-                                            found.confidence[new]))
+        # the stage's own marker prims stay as they are; a file's markers and the
+        # proposals become prims
+        record_markers(stage, choose_mesh(stage, mesh)[0], found)
     save_output(stage, input_path, output_path, layer)
     report = {"input": str(input_path), "output": str(output_path),
               "markers": [{"name": n, "position": p.tolist(), "source": s,
