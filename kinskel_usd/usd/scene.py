@@ -53,13 +53,13 @@ def scene_of(stage, *, mesh=None):
             Usd.TimeCode.Default()))
         out["bind"] = [(np.array(m) @ skeleton_to_world).T.tolist() for m in bind]
         for target in binding.GetSkinningTargets():
-            skinned = {**_as_it_stands(target.GetPrim()),
-                       **_skinning(target, skeleton, skeleton_to_world)}
-            bound.add(skinned["mesh"])
-            if skinned["mesh"] == out["mesh"]:
+            path = str(target.GetPrim().GetPath())
+            bound.add(path)
+            skinned = _skinning(target, skeleton, skeleton_to_world)
+            if path == out["mesh"]:  # the body's faces are read already
                 out.update(skinned)
             else:
-                out["others"].append(skinned)
+                out["others"].append({**_as_it_stands(target.GetPrim()), **skinned})
         animation = skeleton.GetAnimQuery()
         if animation:
             times = animation.GetJointTransformTimeSamples() or []
