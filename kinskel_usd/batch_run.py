@@ -100,6 +100,18 @@ def _up_to_date(items):
     return known
 
 
+def _ready_and_later(items, known):
+    """``(ready, later)``: the items that can run now (rigs, and retargets whose rig is
+    known already), and the other retargets by the id of the rig they wait for."""
+    ready, later = [], {}
+    for item in items:
+        if item["kind"] == "retarget" and item["after"] not in known:
+            later.setdefault(item["after"], []).append(item)
+        else:
+            ready.append(item)
+    return ready, later
+
+
 def _reset_attempts(items):
     for item in items:
         attempts_file(item).unlink(missing_ok=True)
@@ -112,11 +124,7 @@ def _on_processes(items, known, jobs, retries, force, progress, total):
 
     _reset_attempts(items)
     by_id = {item["id"]: item for item in items}
-    waiting = [i for i in items if i["kind"] == "rig" or i["after"] in known]
-    later = {}
-    for item in items:
-        if item["kind"] == "retarget" and item["after"] not in known:
-            later.setdefault(item["after"], []).append(item)
+    waiting, later = _ready_and_later(items, known)
     results, tries = dict(known), {}
     context = multiprocessing.get_context("spawn")
     pool = ProcessPoolExecutor(max_workers=jobs, mp_context=context)
@@ -176,10 +184,7 @@ def _on_dask(items, known, scheduler, retries, force, progress, total):
         # a character's retargets are sent once its rig is back, as plain data: a retarget
         # that waited on the rig's future would be kept on the worker holding it, and one
         # worker would get all of a character's clips
-        later = {}
-        for item in items:
-            if item["kind"] == "retarget" and item["after"] not in known:
-                later.setdefault(item["after"], []).append(item)
+        ready, later = _ready_and_later(items, known)
         results, keys, by_id = dict(known), {}, {item["id"]: item for item in items}
 
         def send(item):
@@ -189,8 +194,7 @@ def _on_dask(items, known, scheduler, retries, force, progress, total):
             keys[future.key] = item["id"]
             return future
 
-        running = as_completed([send(i) for i in items
-                                if i["kind"] == "rig" or i["after"] in known])
+        running = as_completed([send(item) for item in ready])
         for future in running:
             key = keys[future.key]
             try:
