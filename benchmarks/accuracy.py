@@ -6,6 +6,8 @@ Markers are clicked the way the tests click them (each true joint seen from the 
 Errors in % of the model's height; "limbs" = shoulders to toes, "trunk" = hips, spine,
 neck, head. "renamed": the tree when the same markers are called j01, j02 … (names kinskel
 does not know): CMU's, another one, or an error saying which joints fit no humanoid tree.
+MakeHuman bodies are rigged with ``spine="back"``, their rig's convention; the others with
+the default, the middle.
 """
 import sys
 import warnings
@@ -22,9 +24,10 @@ from kinskel_usd.geometry.clicking import markers_seen_from  # noqa: E402
 from kinskel_usd.geometry.sample_characters import (make_segmented_mannequin,  # noqa: E402
                                                     make_skirted_humanoid)
 from kinskel_usd.model import Markers, PolygonMesh  # noqa: E402
+from kinskel_usd.options import RigOptions  # noqa: E402
 from kinskel_usd.pipeline.rig import rig_mesh  # noqa: E402
 from kinskel_usd.sample import marked_body, sample_humanoid  # noqa: E402
-from realdata import (BODIES, CHARACTERS, CMU_PARENTS, LIMBS, TRUNK, body,  # noqa: E402
+from realdata import (BODIES, CHARACTERS, CMU_PARENTS, LIMBS, SPINE, TRUNK, body,  # noqa: E402
                       character, clicked_markers)
 
 
@@ -51,7 +54,8 @@ def main():
     for name, mesh, markers, truth in bodies():
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            result = rig_mesh(mesh, Markers(tuple(markers), np.array(list(markers.values()))))
+            result = rig_mesh(mesh, Markers(tuple(markers), np.array(list(markers.values()))),
+                              options=RigOptions(spine=SPINE.get(name, "middle")))
         height = np.ptp(mesh.points[:, 1])
         placed = dict(zip(result.marker_names, result.skeleton.positions))
         error = {n: 100 * np.linalg.norm(placed[n] - truth[n]) / height for n in markers}

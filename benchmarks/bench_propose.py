@@ -6,7 +6,8 @@
    (median of N runs, contraction cached), next to the whole rig.
 2. Accuracy: every body with ground truth, rigged from proposed markers alone, facing +Z,
    +X, -Z, -X and on a Z-up stage: limbs (shoulders to toes) mean and worst, trunk mean,
-   % of the height against the body's own rig, and whether the tree is CMU's.
+   % of the height against the body's own rig, and whether the tree is CMU's. MakeHuman
+   bodies are rigged with ``spine="back"``, their rig's convention.
 """
 import argparse
 import statistics
@@ -22,9 +23,11 @@ sys.path.insert(0, str(HERE.parent / "tests"))
 
 from kinskel_usd.errors import KinskelError  # noqa: E402
 from kinskel_usd.model import Markers, PolygonMesh  # noqa: E402
+from kinskel_usd.options import RigOptions  # noqa: E402
 from kinskel_usd.pipeline.rig import rig_mesh  # noqa: E402
 from kinskel_usd.sample import sample_humanoid  # noqa: E402
-from realdata import BODIES, CHARACTERS, CMU_PARENTS, LIMBS, TRUNK, body, character  # noqa: E402
+from realdata import (BODIES, CHARACTERS, CMU_PARENTS, LIMBS, SPINE, TRUNK, body,  # noqa: E402
+                      character)
 
 NONE = Markers((), np.zeros((0, 3)))
 
@@ -57,7 +60,8 @@ def rig(mesh, turn):
     turned = PolygonMesh(mesh.points @ turn.T, mesh.face_counts, mesh.face_indices, mesh.name)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return rig_mesh(turned, NONE, up=turn @ [0.0, 1.0, 0.0])
+        return rig_mesh(turned, NONE, up=turn @ [0.0, 1.0, 0.0],
+                        options=RigOptions(spine=SPINE.get(mesh.name, "middle")))
 
 
 def timing(runs):

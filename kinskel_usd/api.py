@@ -98,7 +98,8 @@ def rig(stage, *, markers=None, mesh=None, options=None, progress=None, up=None)
 
 
 #: The RigOptions fields that change a rig (not where the cache is, or whether it is used).
-RESULT_OPTIONS = ("contraction", "neighbours", "weights", "max_influences", "propose", "front")
+RESULT_OPTIONS = ("contraction", "neighbours", "weights", "max_influences", "propose", "front",
+                  "spine")
 
 
 def _markers(markers):

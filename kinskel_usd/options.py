@@ -55,6 +55,8 @@ class ContractionOptions:
 
 #: Values of :attr:`RigOptions.propose`.
 PROPOSE_MODES = ("auto", "missing", "never")
+#: Values of :attr:`RigOptions.spine`.
+SPINE_DEPTHS = ("middle", "back")
 
 
 @dataclass(frozen=True)
@@ -85,6 +87,11 @@ class RigOptions:
         proposal for the same joint. Default ``"auto"``.
     front : (3,) tuple of float or None
         The direction the body faces, for proposals; None finds it from the toes.
+    spine : str
+        Where the hips, spine, neck and head joints sit between the body's front and back:
+        ``"middle"``, as most game and DCC rigs have them (Mixamo-style, glTF samples);
+        ``"back"``, nearer the real spine, as MakeHuman's skeleton has it. Default
+        ``"middle"``.
     """
 
     contraction: ContractionOptions = field(default_factory=ContractionOptions)
@@ -95,10 +102,14 @@ class RigOptions:
     max_influences: int = 4
     propose: str = "auto"
     front: tuple | None = None
+    spine: str = "middle"
 
     def __post_init__(self):
         from .errors import BadInputError
 
+        if self.spine not in SPINE_DEPTHS:
+            raise BadInputError(f"spine must be one of {', '.join(SPINE_DEPTHS)}, got "
+                                f"{self.spine!r}")
         if self.propose not in PROPOSE_MODES:
             raise BadInputError(f"propose must be one of {', '.join(PROPOSE_MODES)}, got "
                                 f"{self.propose!r}")

@@ -62,6 +62,10 @@ BODIES = {
     "rigged_figure": ("riggedfigure/RiggedFigure.rest_mesh.ply", "riggedfigure/RiggedFigure.joints_named.json", (0, 0, 1)),
 }
 
+#: Where each body's own rig puts its spine (:attr:`RigOptions.spine`): MakeHuman's in the
+#: back of the trunk, every other source's in the middle.
+SPINE = {name: "back" if name.startswith("mh_") else "middle" for name in BODIES}
+
 
 def body(name):
     """``(points, triangles, truth, front)``: a real body, its ground-truth joints (MakeHuman

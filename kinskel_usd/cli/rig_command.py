@@ -16,6 +16,10 @@ def add_parser(sub):
                         help="bone-heat skin weights (default) or rigid nearest-bone ones")
     parser.add_argument("--max-influences", type=int, default=4,
                         help="joints that may move one point (default 4)")
+    parser.add_argument("--spine", choices=("middle", "back"), default="middle",
+                        help="where the hips, spine, neck and head joints sit between the "
+                        "body's front and back: in the middle, as game and DCC rigs have them "
+                        "(default), or in the back, nearer the real spine (MakeHuman's rig)")
     parser.add_argument("--no-cache", action="store_true", help="do not reuse a cached contraction")
     parser.add_argument("--overwrite", action="store_true", help="allow replacing the input file")
     parser.add_argument("--layer", action="store_true",
@@ -46,7 +50,7 @@ def run(args):
                           report_path=args.report,
                           options=RigOptions(use_cache=not args.no_cache, weights=args.weights,
                                              max_influences=args.max_influences,
-                                             propose=args.propose,
+                                             propose=args.propose, spine=args.spine,
                                              front=axis_vector(args.front) if args.front else None),
                           overwrite=args.overwrite, progress=progress, layer=args.layer,
                           up=axis_vector(args.up) if args.up else None)

@@ -44,9 +44,16 @@ ACROSS_CURVE = 0.2
 FACING_SIDE = 0.8
 SIDE_CHORD = 0.5
 #: Where trunk joints sit between the front (0) and the back (1) of the body's
-#: cross-section: the spine lies in the back part of the trunk. Other thick joints sit in
-#: the middle. Used only when the body's facing direction is known.
-TRUNK_DEPTH = {"pelvis": 0.55, "spine": 0.65, "neck": 0.6, "head": 0.6}
+#: cross-section, by the rig's convention; other thick joints sit in the middle. Measured
+#: on the bodies with ground truth: Quaternius, RobotExpressive, Cesium Man, the Rigged
+#: Figure and the generated ones centre their trunk joints (0.42-0.58); MakeHuman puts
+#: its spine where the real one is, in the back of the trunk (Spine 0.72-0.79, Spine1
+#: 0.65-0.88, Neck 0.69-0.74). ``"back"`` is a compromise fitted on both. Used only when
+#: the body's facing direction is known.
+TRUNK_DEPTHS = {
+    "middle": {},
+    "back": {"pelvis": 0.55, "spine": 0.65, "neck": 0.6, "head": 0.6},
+}
 #: Two parts a gap of between these shares of the body's thickness apart at a joint are
 #: the two sides of a gap the joint sits in (see :func:`_across_the_gap`). Measured: the
 #: generated mannequin's 2 cm gaps are 0.35-0.64 of its limbs' thickness; RobotExpressive's
@@ -182,7 +189,7 @@ def _cross_section(point, direction, rays, reach, outward, *, widest=False):
 
 
 def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbours=16,
-                 names=None):
+                 names=None, trunk_depth=None):
     """Joint positions inside the body from markers on its surface.
 
     Parameters
@@ -202,6 +209,9 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
         How many mesh vertices nearest a marker stand for it, clamped to [8, 30].
     names : sequence of str, optional
         What to call each marker in warnings (default its index).
+    trunk_depth : dict of str to float, optional
+        Role -> where joints of that role sit between the front (0) and the back (1) of
+        the body, for thick joints (one of :data:`TRUNK_DEPTHS`); default the middle.
 
     Returns
     -------
@@ -245,7 +255,7 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
                 positions.append(entry + direction * depth[0])
                 methods.append(depth[1])
                 continue
-        fraction = TRUNK_DEPTH.get(role, 0.5) if axes.facing_known else 0.5
+        fraction = (trunk_depth or {}).get(role, 0.5) if axes.facing_known else 0.5
         if direction @ axes.front > 0:  # clicked on the back
             fraction = 1.0 - fraction
         positions.append(entry + direction * (fraction * length))

@@ -36,7 +36,7 @@ from .. import naming
 from ..errors import ImplausibleRigError
 from ..geometry.bone_heat import bone_heat_weights, skeleton_bones
 from ..geometry.contraction import contract as contract_surface
-from ..geometry.correspondence import place_joints
+from ..geometry.correspondence import TRUNK_DEPTHS, place_joints
 from ..geometry.frames import joint_frames
 from ..geometry.humanoid_tree import (attach_unplaced, named_link_gaps, named_parents,
                                       tree_faults)
@@ -173,7 +173,7 @@ def place(surface, contracted, markers, roles, up, *, options):
     return place_joints(surface.vertices, surface.triangles, contracted.vertices,
                         surface.to_normalised(markers.positions), roles,
                         up=np.asarray(up, dtype=np.float64), neighbours=options.neighbours,
-                        names=markers.names)
+                        names=markers.names, trunk_depth=TRUNK_DEPTHS[options.spine])
 
 
 def tree(mesh, surface, contracted, placement, markers, roles, *, options):
@@ -303,7 +303,7 @@ RIG_STAGES = (
     Stage("contract", contract, ("proxy",), option_fields=("contraction",), cached=True,
           reports_progress=True),
     Stage("place", place, ("proxy", "contract", "markers", "roles", "up"),
-          option_fields=("neighbours",)),
+          option_fields=("neighbours", "spine")),
     Stage("tree", tree, ("mesh", "proxy", "contract", "place", "markers", "roles")),
     Stage("frames", frames, ("place", "tree")),
     Stage("weights", weights, ("proxy", "contract", "tree", "frames"),

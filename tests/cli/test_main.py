@@ -29,6 +29,19 @@ def test_rig_the_sample_writes_a_valid_rig_and_report(sample_asset, tmp_path, ca
     assert hashlib.sha256(sample_asset.read_bytes()).hexdigest() == before
 
 
+def test_spine_in_the_back_moves_the_trunk_joints_only(sample_asset, tmp_path):
+    positions = {}
+    for spine in ("middle", "back"):
+        report = tmp_path / f"{spine}.json"
+        assert main(["--quiet", "rig", str(sample_asset), "-o", str(tmp_path / f"{spine}.usda"),
+                     "--spine", spine, "--report", str(report)]) == 0
+        positions[spine] = {j["name"]: j["position"] for j in json.loads(report.read_text())["joints"]}
+    # the sample faces +Z: back is -Z
+    behind = {n: positions["middle"][n][2] - positions["back"][n][2] for n in positions["back"]}
+    assert all(behind[n] > 0.01 for n in ("Spine", "Spine1", "Neck", "Head")), behind
+    assert all(abs(behind[n]) < 1e-9 for n in behind if "Left" in n or "Right" in n), behind
+
+
 def test_import_then_rig_a_real_obj(tmp_path):
     need_data()
     markers = {"LeftLeg": [1.58, -3.69, 0.95], "LeftFoot": [2.2, -7.45, 0.7],

@@ -13,7 +13,7 @@ from kinskel_usd.geometry.surface import triangulate
 from kinskel_usd.model import Markers, PolygonMesh
 from kinskel_usd.pipeline.rig import rig_mesh
 from kinskel_usd.sample import SAMPLE_MARKERS, marked_body
-from realdata import CMU_PARENTS, LIMBS, body, character
+from realdata import CMU_PARENTS, LIMBS, TRUNK, body, character
 
 FRONT = np.array([0.0, 0.0, 1.0])
 
@@ -74,6 +74,10 @@ def test_generated_mannequin_and_skirt_get_the_cmu_tree(which):
     # 2.45 % before joints in a gap went to its middle); skirt 0.47 %, 1.56 %
     worst = {"mannequin": 1.2, "skirt": 1.6}[which]
     assert np.mean(limbs) <= 0.5 and max(limbs) <= worst, error
+    # the generated trunk joints are centred, as kinskel's default spine puts them:
+    # measured 1.09 % worst (the mannequin's neck, in the gap under its head), 0.44 %;
+    # 2.36 % with the spine in the back
+    assert max(error[n] for n in TRUNK) <= 1.2, error
     if which == "mannequin":  # knees, elbows, wrists and toes sit in gaps between segments
         in_gaps = [side + joint for side in ("Left", "Right")
                    for joint in ("Leg", "ForeArm", "Hand", "ToeBase")]

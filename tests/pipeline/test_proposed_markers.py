@@ -14,18 +14,19 @@ from kinskel_usd import naming
 from kinskel_usd.geometry.clicking import markers_seen_from
 from kinskel_usd.geometry.proposal import PROPOSED
 from kinskel_usd.model import Markers, PolygonMesh
+from kinskel_usd.options import RigOptions
 from kinskel_usd.pipeline.proposal import PROPOSED_NAMES
 from kinskel_usd.pipeline.rig import rig_mesh
 from kinskel_usd.sample import sample_humanoid
-from realdata import BODIES, CMU_PARENTS, LIMBS, TRUNK, body, character
+from realdata import BODIES, CMU_PARENTS, LIMBS, SPINE, TRUNK, body, character
 
 NONE = Markers((), np.zeros((0, 3)))
 #: body -> (limbs mean, limbs worst, trunk mean) measured, % of height
 MEASURED = {
     "mh_base_neutral": (1.34, 2.17, 2.07), "mh_male_young_average": (1.80, 4.18, 2.83),
     "mh_female_young_average": (0.98, 2.34, 1.56), "mh_female_young_athletic": (1.39, 2.02, 1.81),
-    "cesium_man": (1.74, 3.72, 3.78), "rigged_figure": (2.30, 4.02, 3.85),
-    "quaternius_male": (1.55, 3.30, 3.95), "generated": (1.64, 2.28, 2.29),
+    "cesium_man": (1.74, 3.72, 3.16), "rigged_figure": (2.30, 4.02, 3.70),
+    "quaternius_male": (1.55, 3.30, 3.63), "generated": (1.64, 2.28, 0.96),
 }
 
 
@@ -49,7 +50,8 @@ def _rig(mesh, truth, turn=np.eye(3), markers=NONE):
     turned = PolygonMesh(mesh.points @ turn.T, mesh.face_counts, mesh.face_indices, mesh.name)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        result = rig_mesh(turned, Markers(markers.names, markers.positions @ turn.T), up=up)
+        result = rig_mesh(turned, Markers(markers.names, markers.positions @ turn.T), up=up,
+                          options=RigOptions(spine=SPINE.get(mesh.name, "middle")))
     height = np.ptp(mesh.points[:, 1])
     placed = dict(zip(result.marker_names, result.skeleton.positions @ turn))
     error = {n: 100 * np.linalg.norm(placed[n] - truth[n]) / height for n in placed if n in truth}

@@ -8,11 +8,13 @@ import warnings
 import numpy as np
 import pytest
 
+from kinskel_usd.errors import BadInputError
 from kinskel_usd.model import Markers, PolygonMesh
 from kinskel_usd.options import RigOptions
 from kinskel_usd.pipeline.rig import rig_mesh
 from kinskel_usd.sample import sample_humanoid
-from realdata import BODIES, CMU_PARENTS, LIMBS, MARKED, TRUNK, body, clicked_markers
+from realdata import (BODIES, CMU_PARENTS, LIMBS, MARKED, SPINE, TRUNK, body,
+                      clicked_markers)
 
 #: The glTF rigs' "leg_joint_*_5" (our ToeBase) sits 2.1-2.4 % of the height ahead of the
 #: ankle, mid-foot, while the front view ray hits the shoe's tip 11.8-12.4 % ahead; the
@@ -28,7 +30,7 @@ def _rig(points, face_counts, face_indices, markers, name):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return rig_mesh(mesh, Markers(tuple(markers), np.array(list(markers.values()))),
-                        options=RigOptions())
+                        options=RigOptions(spine=SPINE.get(name, "middle")))
 
 
 @pytest.fixture(scope="module", params=list(BODIES) + ["generated_humanoid"])
@@ -64,6 +66,35 @@ def test_trunk_joints_are_within_four_percent(rigged):
     name, points, truth, result, markers = rigged
     errors = _errors(points, truth, result)
     assert max(errors[n] for n in TRUNK) <= 4.0, {n: round(errors[n], 2) for n in TRUNK}
+
+
+def test_spine_in_the_back_is_makehumans_convention():
+    points, triangles, truth, front = body("mh_male_young_average")
+    markers = clicked_markers(points, triangles, truth, front)
+    counts = np.full(len(triangles), 3)
+    worst = {}
+    for spine in ("middle", "back"):
+        mesh = PolygonMesh(points, counts, triangles.ravel(), name="mh")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            result = rig_mesh(mesh, Markers(tuple(markers), np.array(list(markers.values()))),
+                              options=RigOptions(spine=spine))
+        placed = dict(zip(result.marker_names, result.skeleton.positions))
+        worst[spine] = max((placed[n] - truth[n]) @ front for n in ("Spine", "Spine1"))
+        limbs = {n: placed[n] for n in LIMBS}
+        if spine == "middle":
+            middle_limbs = limbs
+    # the middle puts the spine in front of MakeHuman's by 4.5 % of the height, the back
+    # by 2.9 % (measured); the limbs do not move
+    height = np.ptp(points[:, 1])
+    assert worst["back"] < worst["middle"] - 0.01 * height and worst["back"] < 0.035 * height, \
+        worst
+    assert all(np.allclose(limbs[n], middle_limbs[n]) for n in LIMBS)
+
+
+def test_an_unknown_spine_convention_is_refused():
+    with pytest.raises(BadInputError, match="spine must be one of middle, back"):
+        RigOptions(spine="front")
 
 
 @pytest.mark.parametrize("rigged", GLTF_TOES, indirect=True)
