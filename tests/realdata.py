@@ -91,6 +91,7 @@ def makehuman_skeleton(name="mh_base_neutral"):
     import warnings
 
     from kinskel_usd.model import Markers, PolygonMesh
+    from kinskel_usd.options import RigOptions
     from kinskel_usd.pipeline.rig import rig_mesh
 
     points, triangles, truth, front = body(name)
@@ -98,7 +99,8 @@ def makehuman_skeleton(name="mh_base_neutral"):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return rig_mesh(PolygonMesh(points, np.full(len(triangles), 3), triangles.ravel()),
-                        Markers(tuple(markers), np.array(list(markers.values())))).skeleton
+                        Markers(tuple(markers), np.array(list(markers.values()))),
+                        options=RigOptions(spine=SPINE[name])).skeleton
 
 
 def import_makehuman_asset(folder, name="mh_base_neutral"):

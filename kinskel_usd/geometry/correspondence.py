@@ -43,17 +43,11 @@ ACROSS_CURVE = 0.2
 #: from the front (or back).
 FACING_SIDE = 0.8
 SIDE_CHORD = 0.5
-#: Where trunk joints sit between the front (0) and the back (1) of the body's
-#: cross-section, by the rig's convention; other thick joints sit in the middle. Measured
-#: on the bodies with ground truth: Quaternius, RobotExpressive, Cesium Man, the Rigged
-#: Figure and the generated ones centre their trunk joints (0.42-0.58); MakeHuman puts
-#: its spine where the real one is, in the back of the trunk (Spine 0.72-0.79, Spine1
-#: 0.65-0.88, Neck 0.69-0.74). ``"back"`` is a compromise fitted on both. Used only when
-#: the body's facing direction is known.
-TRUNK_DEPTHS = {
-    "middle": {},
-    "back": {"pelvis": 0.55, "spine": 0.65, "neck": 0.6, "head": 0.6},
-}
+#: Where trunk joints sit between the front (0) and the back (1) of the body, by the rig's
+#: convention (other thick joints: the middle), when the facing is known. Measured: every
+#: source's rig but MakeHuman's centres them (0.42-0.58); MakeHuman's spine is the real
+#: one, in the back (Spine 0.72-0.79, Spine1 0.65-0.88, Neck 0.69-0.74).
+TRUNK_DEPTHS = {"middle": {}, "back": {"pelvis": 0.55, "spine": 0.65, "neck": 0.6, "head": 0.6}}
 #: Two parts a gap of between these shares of the body's thickness apart at a joint are
 #: the two sides of a gap the joint sits in (see :func:`_across_the_gap`). Measured: the
 #: generated mannequin's 2 cm gaps are 0.35-0.64 of its limbs' thickness; RobotExpressive's
