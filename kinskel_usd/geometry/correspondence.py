@@ -13,6 +13,9 @@ line. Where along that line is decided in one of two ways:
   onto the joint, so the joint is the middle of the body's cross-section along the viewing
   line. A joint is taken as thick when its role says so (:data:`kinskel_usd.roles.THICK_ROLES`)
   or when the contracted curve does not pass under the marker at all.
+
+Feet and toes seen head-on, and joints in the gap between two separate parts, are then
+moved (:mod:`kinskel_usd.geometry.feet`, :func:`_across_the_gap`).
 """
 from __future__ import annotations
 
@@ -23,6 +26,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..roles import LEFT, RIGHT
+from .feet import ankle_under_the_shin, ball_of_the_foot, one_side_pairs
 from .rays import RayCaster
 from .surface import enclosed_volume, mesh_parts, vertex_normals
 
@@ -256,10 +260,11 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
         methods.append("cross-section")
     positions = np.array(positions)
     part = mesh_parts(vertices, triangles)
-    for foot, shin in _feet_and_knees(roles):
+    for foot, shin in one_side_pairs(roles, "foot", "shin"):
         if methods[foot] != "contracted-tip" and part[seeds[foot][0]] == part[seeds[shin][0]]:
             continue  # the foot's own curve crosses the viewing line under the shin
-        ankle = _under_the_shin(vertices, contracted, positions[shin], lines[foot], axes)
+        ankle = ankle_under_the_shin(contracted, positions[shin], lines[foot], axes.up,
+                                     across=ACROSS_CURVE)
         if ankle is not None:
             positions[foot], methods[foot] = ankle, "under-shin"
     for j in range(len(markers)):
@@ -269,56 +274,15 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
                                      max(lines[j][2], 2 * distances[j, -1]))
             if middle is not None:
                 positions[j], methods[j] = middle, "gap"
+    for toe, foot in one_side_pairs(roles, "toe", "foot"):
+        if methods[toe] == "contracted-tip":
+            positions[toe], methods[toe] = ball_of_the_foot(lines[toe], positions[foot],
+                                                            positions[toe]), "ball-of-foot"
     # a vertex seeds only the marker it is nearest to, so that seeds never overlap on
     # coarse meshes; each marker keeps at least its nearest vertex
     nearest_marker = cKDTree(markers).query(vertices[seeds.ravel()])[1].reshape(seeds.shape)
     own = [seeds[j][(nearest_marker[j] == j) | (np.arange(k) == 0)] for j in range(len(markers))]
     return JointPlacement(positions, tuple(methods), own, axes)
-
-
-def _feet_and_knees(roles):
-    """``(foot, shin)`` joint pairs of one side, one pair per marked foot."""
-    for foot in np.flatnonzero(roles.having("foot") & roles.sided):
-        shins = np.flatnonzero(roles.having("shin") & (roles.sides == roles.sides[foot]))
-        if len(shins) == 1:
-            yield int(foot), int(shins[0])
-
-
-def _under_the_shin(vertices, contracted, knee, line, axes):
-    """The ankle where a foot's viewing line passes under the shin's axis.
-
-    A foot seen from the front is seen along its length, and on a foot of its own (a shoe,
-    a robot's foot part) or at the toes its contracted curve runs along the viewing line
-    too, so neither says how deep the ankle is; the shin above it does. The shin's axis
-    runs from the knee joint through the middle of the contracted shin halfway down to the
-    marker. Returns
-    None when the line misses the body, or when it meets that axis along it rather than
-    across, or not within twice the foot's depth (beyond the foot's back a little is the
-    gap between a shin and a foot made as separate parts).
-    """
-    entry, direction, length = line
-    if length <= 0:
-        return None
-    drop = (knee - entry) @ axes.up
-    if drop <= 0:
-        return None
-    middle = knee - 0.5 * drop * axes.up
-    height = (contracted - middle) @ axes.up
-    flat = contracted - middle - np.outer(height, axes.up)
-    near = (np.abs(height) < 0.15 * drop) & (np.linalg.norm(flat, axis=1) < 0.25 * drop)
-    if near.sum() < 3:
-        return None
-    axis = contracted[near].mean(axis=0) - knee
-    axis /= np.linalg.norm(axis)
-    if abs(axis @ direction) > ACROSS_CURVE:
-        return None
-    # the point of the viewing line nearest the axis line
-    w = entry - knee
-    b = direction @ axis
-    depth = (b * (w @ axis) - w @ direction) / (1.0 - b * b)
-    if not 0.0 < depth < 2.0 * length:  # a little past the foot: the ankle in a gap
-        return None
-    return entry + direction * depth
 
 
 def _across_the_gap(vertices, contracted, part, tree, seed, joint, reach):

@@ -92,6 +92,17 @@ def test_spine_in_the_back_is_makehumans_convention():
     assert all(np.allclose(limbs[n], middle_limbs[n]) for n in LIMBS)
 
 
+def test_toes_seen_head_on_go_back_to_the_ball_of_the_foot(rigged):
+    name, points, truth, result, markers = rigged
+    if name in GLTF_TOES:
+        pytest.skip("the glTF rigs put their toe mid-foot (see GLTF_TOES)")
+    errors = _errors(points, truth, result)
+    methods = {j["marker"]: j["placement"] for j in result.report.joints}
+    # measured 0.01-0.74 %; at the toe's contracted tip they were 0.44-2.09 %
+    for toe in ("LeftToeBase", "RightToeBase"):
+        assert methods[toe] == "ball-of-foot" and errors[toe] <= 0.9, (toe, errors[toe])
+
+
 def test_an_unknown_spine_convention_is_refused():
     with pytest.raises(BadInputError, match="spine must be one of middle, back"):
         RigOptions(spine="front")

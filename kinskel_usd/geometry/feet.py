@@ -1,0 +1,71 @@
+"""Ankles and toes, which a marker clicked from the front sees along the foot's length.
+
+Seen from the front, a foot's contracted curve runs along the viewing line, so the curve
+does not say how deep along that line the ankle or the toe joint lies: the shin above the
+ankle does, and the ankle behind the toe.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+#: A toe seen head-on is placed at the contracted tip of its marker's nearest vertices, the
+#: end of the foot's curve, ahead of the ball of the foot where rigs put the toe joint; it
+#: goes back to this share of the way from the ankle, along its viewing line. Measured: the
+#: tip lies 0.76-1.0 of the way on the MakeHuman, Quaternius and generated bodies, their toe
+#: joints 0.64-0.94 (Cesium Man's and the Rigged Figure's, mid-foot, 0.04-0.18).
+TOE_SHARE = 0.85
+
+
+def one_side_pairs(roles, role, other):
+    """``(joint, joint)`` pairs of ``role`` and ``other`` on one side (a foot and its knee),
+    one pair per marked ``role`` joint whose side has one ``other``."""
+    for joint in np.flatnonzero(roles.having(role) & roles.sided):
+        others = np.flatnonzero(roles.having(other) & (roles.sides == roles.sides[joint]))
+        if len(others) == 1:
+            yield int(joint), int(others[0])
+
+
+def ankle_under_the_shin(contracted, knee, line, up, *, across):
+    """The ankle where a foot's viewing line passes under the shin's axis.
+
+    A foot seen from the front is seen along its length, and on a foot of its own (a shoe,
+    a robot's foot part) or at the toes its contracted curve runs along the viewing line
+    too, so neither says how deep the ankle is; the shin above it does. The shin's axis
+    runs from the knee joint through the middle of the contracted shin halfway down to the
+    marker. Returns
+    None when the line misses the body, or when it meets that axis along it rather than
+    across, or not within twice the foot's depth (beyond the foot's back a little is the
+    gap between a shin and a foot made as separate parts). ``across`` is the largest cosine
+    between the line and the axis that still counts as crossing it.
+    """
+    entry, direction, length = line
+    if length <= 0:
+        return None
+    drop = (knee - entry) @ up
+    if drop <= 0:
+        return None
+    middle = knee - 0.5 * drop * up
+    height = (contracted - middle) @ up
+    flat = contracted - middle - np.outer(height, up)
+    near = (np.abs(height) < 0.15 * drop) & (np.linalg.norm(flat, axis=1) < 0.25 * drop)
+    if near.sum() < 3:
+        return None
+    axis = contracted[near].mean(axis=0) - knee
+    axis /= np.linalg.norm(axis)
+    if abs(axis @ direction) > across:
+        return None
+    # the point of the viewing line nearest the axis line
+    w = entry - knee
+    b = direction @ axis
+    depth = (b * (w @ axis) - w @ direction) / (1.0 - b * b)
+    if not 0.0 < depth < 2.0 * length:  # a little past the foot: the ankle in a gap
+        return None
+    return entry + direction * depth
+
+
+def ball_of_the_foot(line, ankle, tip):
+    """The toe joint on its viewing line ``(entry, direction, length)``: ``TOE_SHARE`` of
+    the way from the ankle to the toe's contracted ``tip``, measured along the line."""
+    entry, direction, _ = line
+    behind, ahead = (np.array([ankle, tip]) - entry) @ direction
+    return entry + direction * (behind + TOE_SHARE * (ahead - behind))
