@@ -48,6 +48,10 @@ SITTING = 0.2
 #: small pelvis (a robot's); the hips are where it turns.
 SEPARATE_THIGHS = 0.05
 MIN_LEG = 0.25
+#: The hip joint lies this share of the height outside the thigh's line: the path leans in
+#: to the inner thigh near the top. Measured on the 9 bodies with ground truth, the line
+#: passes 0.4-2.7 % inside (1.4 % on average); all 9 are inside.
+HIP_OUTSIDE = 0.013
 #: The shin's line is fitted over this share of the height above the ankle.
 SHIN_FIT = 0.15
 #: The knee's share of the way from the ankle up to the hip.
@@ -162,6 +166,7 @@ def propose_joints(vertices, triangles, up, *, front=None, known=None):
         _check_standing(leg.points[ankle_i], neck, hip_level, ends, height)
         ankle = put("foot", side, ankle, quality)
         hip, quality = _hip(leg, up, ankle_i, hip_level)
+        hip = hip + side * HIP_OUTSIDE * height * ends.left
         hip = put("thigh", side, hip, quality)
         put("toe", side, leg.at(TOE_SHARE * leg.arc[ankle_i]))
         put("shin", side, leg.at(leg.arc[leg.nearest(ankle + KNEE_SHARE * (hip - ankle))]))
