@@ -29,6 +29,7 @@ from ..errors import NotHumanoidError
 from ..roles import CENTRE, LEFT, RIGHT, JointRoles
 from .body_volume import BodyVolume
 from .limbs import find_extremities, limb_path
+from .rays import RayCaster
 
 #: (role, side) of each proposed joint, in this order.
 PROPOSED = ((("pelvis", CENTRE), ("spine", CENTRE), ("spine", CENTRE), ("neck", CENTRE),
@@ -74,11 +75,14 @@ AGAINST_THE_BODY = 0.15
 #: Elbow and wrist shares of the way from the hand's tip to the shoulder.
 ELBOW_SHARE, WRIST_SHARE = 0.62, 0.28
 #: The head and neck lie within this span of the path from the crown (shares of the
-#: height), above where the body's width doubles (the shoulders); the head and neck joints
-#: sit around the neck's narrowest point (shares of its distance from the crown).
+#: height), above where the body's width doubles (the shoulders). The head joint sits at
+#: HEAD_SHARE of the narrowest section's distance from the crown, the neck joint at
+#: NECK_SHARE of the shoulders' (measured on the 8 humanoids with ground truth: 0.79-1.06,
+#: where the narrowest section's share varies 0.96-1.59 between a realistic head and a
+#: cartoon's). Without shoulders found, the neck is at NARROW_NECK_SHARE of the narrowest.
 HEAD_SPAN = (0.02, 0.45)
 SHOULDER_WIDENING = 2.0
-HEAD_SHARE, NECK_SHARE = 0.75, 1.15
+HEAD_SHARE, NECK_SHARE, NARROW_NECK_SHARE = 0.82, 0.91, 1.15
 #: The pelvis joint this share of the height above the hips.
 PELVIS_RISE = 0.012
 #: Spine joints at these shares of the way from the pelvis to the neck.
@@ -153,9 +157,11 @@ def propose_joints(vertices, triangles, up, *, front=None, known=None):
         return positions[k]
 
     crown = limb_path(volume, medial, ends.head)
-    neck_s, quality = _neck(volume, crown, height, ends)
-    put("head", CENTRE, crown.at(HEAD_SHARE * neck_s), quality)
-    neck = put("neck", CENTRE, crown.at(NECK_SHARE * neck_s), quality)
+    narrowest, shoulders, quality = _neck(volume, crown, height, ends,
+                                          _HeadRays(vertices, triangles, crown, up, height))
+    neck_s = NECK_SHARE * shoulders if shoulders else NARROW_NECK_SHARE * narrowest
+    put("head", CENTRE, crown.at(min(HEAD_SHARE * narrowest, neck_s)), quality)
+    neck = put("neck", CENTRE, crown.at(neck_s), quality)
     legs = {side: limb_path(volume, medial, ends.feet[side]) for side in (LEFT, RIGHT)}
     ankles = {side: _ankle(legs[side], up, height) for side in (LEFT, RIGHT)}
     hip_level = _hip_level(legs, ankles, up, height, volume.cell)
@@ -324,8 +330,9 @@ def _check_standing(ankle, neck, hip_level, ends, height):
                                "or behind the neck: the legs do not stand (a sitting pose?)", "leg")
 
 
-def _neck(volume, crown, height, axes):
-    """``(arc length from the crown, quality)`` of the neck.
+def _neck(volume, crown, height, axes, rays):
+    """``(narrowest, shoulders, quality)``: arc lengths from the crown of the neck's
+    narrowest section and of the shoulders (None when not found), and how clear the neck is.
 
     Going down from the crown, the body's width (along ``left``) doubles at the shoulders;
     above them, the neck is the narrowest section (width times depth) below the head's
@@ -333,18 +340,42 @@ def _neck(volume, crown, height, axes):
     """
     along = np.flatnonzero((crown.arc >= HEAD_SPAN[0] * height) & (crown.arc <= HEAD_SPAN[1] * height))
     if len(along) < 3:
-        return float(crown.arc[-1]), 0.0
+        return float(crown.arc[-1]), None, 0.0
     width = np.array([volume.chord(crown.points[k], axes.left) for k in along])
-    depth = np.array([volume.chord(crown.points[k], axes.front) for k in along])
     shoulders = np.flatnonzero(width > SHOULDER_WIDENING * np.minimum.accumulate(width))
     end = int(shoulders[0]) if len(shoulders) else len(along)
-    section = np.sqrt(width[:end] * depth[:end])
+    # the voxels are too coarse for the neck (a few cells across, ties up to the chin):
+    # its width and depth are taken on the surface itself
+    section = np.array([np.sqrt(rays.chord(crown.points[k], axes.left, volume.chord(crown.points[k], axes.left))
+                                * rays.chord(crown.points[k], axes.front, volume.chord(crown.points[k], axes.front)))
+                        for k in along[:end]])
     if end < 3:
-        return float(crown.arc[along[0]]), 0.0
+        return float(crown.arc[along[0]]), None, 0.0
     widest = int(np.argmax(section))
     narrowest = widest + int(np.argmin(section[widest:]))
     quality = float(np.clip(5.0 * (1.0 - section[narrowest] / section[widest]), 0.0, 1.0))
-    return float(crown.arc[along[narrowest]]), quality
+    return (float(crown.arc[along[narrowest]]),
+            float(crown.arc[along[end]]) if len(shoulders) else None, quality)
+
+
+class _HeadRays:
+    """Chords of the surface through points of the head and neck, by rays against the
+    triangles within ``HEAD_SPAN`` of the crown (a shorter list of triangles to test)."""
+
+    def __init__(self, vertices, triangles, crown, up, height):
+        low = crown.points[0] @ up - (HEAD_SPAN[1] + 0.05) * height
+        keep = (np.asarray(vertices)[triangles] @ up).max(axis=1) > low
+        self._rays = RayCaster(vertices, np.asarray(triangles)[keep])
+
+    def chord(self, point, direction, fallback):
+        """Length of the surface's chord through ``point`` (inside) along ``direction``:
+        from the first crossing behind it to the first ahead, or ``fallback`` when the
+        line leaves the surface on one side only (the point lies outside)."""
+        ahead = self._rays.crossings(point, direction)[0]
+        behind = self._rays.crossings(point, -direction)[0]
+        if not len(ahead) or not len(behind):
+            return fallback
+        return float(ahead[0] + behind[0])
 
 
 def _confidence(positions, feature, known, ends, height):

@@ -23,10 +23,10 @@ from realdata import BODIES, CMU_PARENTS, LIMBS, SPINE, TRUNK, body, character
 NONE = Markers((), np.zeros((0, 3)))
 #: body -> (limbs mean, limbs worst, trunk mean) measured, % of height
 MEASURED = {
-    "mh_base_neutral": (1.23, 2.17, 2.07), "mh_male_young_average": (1.45, 2.91, 2.48),
-    "mh_female_young_average": (1.01, 2.34, 1.58), "mh_female_young_athletic": (1.33, 2.14, 1.81),
-    "cesium_man": (1.70, 2.96, 3.16), "rigged_figure": (2.06, 4.02, 3.66),
-    "quaternius_male": (1.35, 1.96, 3.63), "generated": (1.52, 2.39, 0.96),
+    "mh_base_neutral": (1.23, 2.17, 1.24), "mh_male_young_average": (1.45, 2.91, 2.21),
+    "mh_female_young_average": (1.01, 2.34, 1.56), "mh_female_young_athletic": (1.33, 2.14, 1.78),
+    "cesium_man": (1.70, 2.96, 2.38), "rigged_figure": (2.06, 4.02, 3.30),
+    "quaternius_male": (1.35, 1.96, 2.34), "generated": (1.52, 2.39, 1.40),
 }
 
 
