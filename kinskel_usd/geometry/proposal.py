@@ -9,12 +9,12 @@ From the extremities and medial limb paths (:mod:`~kinskel_usd.geometry.limbs`):
   have in human proportions (straight legs show no bend to find);
 - **shoulder**: where an arm's path, coming from the hand, first thickens to trunk
   clearance; **elbow** and **wrist** at their human shares of the hand-to-shoulder length;
-- **neck**: the narrowest cross-section between the crown and the trunk; the head joint
-  (the skull's base) just above it, the neck joint (its root) just below;
+- **neck**: the head joint (the skull's base) just above the narrowest cross-section
+  between the crown and the trunk, the neck joint (its root) just above the shoulders;
 - **pelvis and spine**: between the hips and the neck, on the midline.
 
 The shares are human proportions (Drillis and Contini's segment lengths, checked on the
-MakeHuman bodies); they hold for any size, and the landmarks they are taken between come
+8 humanoids with ground truth, from 5 sources); they hold for any size, and the landmarks they are taken between come
 from the body, so long or short limbs keep their own lengths. Joints the caller already
 knows (markers a person clicked) replace the proposal and the shares are taken from them.
 """
@@ -72,8 +72,9 @@ SYMMETRIC_REACH = 0.3
 #: An arm whose path joins the trunk more than this share of the height below the neck
 #: joint is held against the body.
 AGAINST_THE_BODY = 0.15
-#: Elbow and wrist shares of the way from the hand's tip to the shoulder.
-ELBOW_SHARE, WRIST_SHARE = 0.62, 0.28
+#: Elbow and wrist shares of the way from the hand's tip to the shoulder (measured on the
+#: MakeHuman base, Cesium Man, Quaternius and the generated body: 0.57-0.63, 0.24-0.29).
+ELBOW_SHARE, WRIST_SHARE = 0.60, 0.27
 #: The head and neck lie within this span of the path from the crown (shares of the
 #: height), above where the body's width doubles (the shoulders). The head joint sits at
 #: HEAD_SHARE of the narrowest section's distance from the crown, the neck joint at

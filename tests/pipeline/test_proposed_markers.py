@@ -23,10 +23,10 @@ from realdata import BODIES, CMU_PARENTS, LIMBS, SPINE, TRUNK, body, character
 NONE = Markers((), np.zeros((0, 3)))
 #: body -> (limbs mean, limbs worst, trunk mean) measured, % of height
 MEASURED = {
-    "mh_base_neutral": (1.23, 2.17, 1.24), "mh_male_young_average": (1.45, 2.91, 2.21),
-    "mh_female_young_average": (1.01, 2.34, 1.56), "mh_female_young_athletic": (1.33, 2.14, 1.78),
-    "cesium_man": (1.70, 2.96, 2.38), "rigged_figure": (2.06, 4.02, 3.30),
-    "quaternius_male": (1.35, 1.96, 2.34), "generated": (1.52, 2.39, 1.40),
+    "mh_base_neutral": (1.21, 2.17, 1.24), "mh_male_young_average": (1.49, 2.91, 2.21),
+    "mh_female_young_average": (0.90, 2.34, 1.56), "mh_female_young_athletic": (1.21, 2.14, 1.78),
+    "cesium_man": (1.60, 2.96, 2.38), "rigged_figure": (2.24, 4.02, 3.30),
+    "quaternius_male": (1.43, 2.15, 2.34), "generated": (1.35, 2.39, 1.40),
 }
 
 
@@ -98,7 +98,7 @@ def test_any_facing_and_a_z_up_stage_give_the_same_rig(name, facing, z_up):
     mean, worst, trunk = _figures(error)
     limit_mean, limit_worst, limit_trunk = MEASURED[name]
     # the voxels are axis-aligned, so turning the body changes them: measured, the
-    # Quaternius knee is 1.96 % off facing +Z and 3.30 % facing -Z and +-X
+    # Quaternius worst is 2.15 % facing +Z, its knee 3.30 % facing -Z and +-X
     assert mean <= limit_mean + 0.5 and worst <= limit_worst + 1.4 and trunk <= limit_trunk + 0.8
 
 
@@ -132,3 +132,12 @@ def test_knees_given_stay_where_the_user_put_them_and_the_rest_is_no_worse():
     for name in PROPOSED_NAMES:
         if name not in knees:
             assert error[name] <= alone[name] + 0.05, name
+
+
+def test_knees_and_elbows_on_straight_limbs():
+    # the generated humanoid's limbs are exactly straight: no bend shows where the joints
+    # are. Measured: elbows 1.30 %, knees 0.59 % of the height from the exact joints.
+    mesh, truth = _subject("generated")
+    _, error, _, _ = _rig(mesh, truth)
+    joints = [side + joint for side in ("Left", "Right") for joint in ("Leg", "ForeArm")]
+    assert max(error[n] for n in joints) <= 1.5, {n: round(error[n], 2) for n in joints}
