@@ -1,7 +1,7 @@
 """Rig time and memory as a body grows from 13k to 856k vertices (prints a table).
 
     python benchmarks/bench_scale.py [--sizes 13k,54k,214k,856k] [--runs 1] [--stages]
-                                     [--skeletor PYTHON]
+                                     [--skeletor PYTHON] [--input usdc|usda]
 
 One MakeHuman body (mh_base_neutral, 13k vertices) subdivided once, twice and three times
 (each time every triangle into four, then one light Taubin smoothing step), its true
@@ -9,6 +9,8 @@ joints clicked from the front as markers; each size imported to USD and rigged b
 whole `kinskel rig` command in a fresh process. Per size: wall time (median of the runs),
 peak memory of that process, and the joints' distance from the 13k rig's and from the
 body's ground truth, % of height. ``--stages`` prints the rig's time per stage too.
+``--input``: the asset's format (default usdc, the binary one a pipeline keeps scans in;
+usda, text, takes 1.3 s more to open at 856k).
 
 ``--skeletor PYTHON``: a Python with skeletor 1.7.1 installed (``pip install
 skeletor==1.7.1`` in a venv of its own: it brings pandas, igraph and more, which kinskel does
@@ -63,6 +65,8 @@ def main():
     parser.add_argument("--sizes", default=",".join(SIZES))
     parser.add_argument("--runs", type=int, default=1)
     parser.add_argument("--stages", action="store_true")
+    parser.add_argument("--input", choices=("usdc", "usda"), default="usdc",
+                        help="the format of the asset rigged (default usdc)")
     parser.add_argument("--skeletor", metavar="PYTHON",
                         help="a Python with skeletor 1.7.1, to time its contraction alternately")
     args = parser.parse_args()
@@ -76,7 +80,7 @@ def main():
           f"{'vs truth':>9s}  stages")
     for label in args.sizes.split(","):
         p, t = subdivided(points, triangles, SIZES[label])
-        obj, asset = folder / f"{label}.obj", folder / f"{label}.usda"
+        obj, asset = folder / f"{label}.obj", folder / f"{label}.{args.input}"
         write_obj(obj, p, t)
         subprocess.run([sys.executable, "-m", "kinskel_usd", "--quiet", "import", str(obj),
                         "--markers", str(folder / "markers.json"), "--up-axis", "Y",

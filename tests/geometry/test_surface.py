@@ -56,3 +56,15 @@ def test_markers_refuse_duplicates_and_bad_shapes():
         Markers(("Hips", "Hips"), [[0, 0, 0], [1, 0, 0]])
     with pytest.raises(BadInputError, match="2 names but 1"):
         Markers(("Hips", "Spine"), [[0, 0, 0]])
+
+
+def test_triangles_pass_through_triangulation_as_they_are():
+    from kinskel_usd.geometry.surface import triangulate
+
+    indices = np.random.default_rng(3).integers(0, 50, 3 * 40)
+    triangles, face = triangulate(np.full(40, 3), indices)
+    assert (triangles == indices.reshape(-1, 3)).all() and (face == np.arange(40)).all()
+    # one quad among them: fans, with the same triangles before it
+    triangles, face = triangulate(np.r_[np.full(39, 3), 4], np.r_[indices[:117], 7, 8, 9, 10])
+    assert (triangles[:39] == indices[:117].reshape(-1, 3)).all()
+    assert triangles[39:].tolist() == [[7, 8, 9], [7, 9, 10]] and face[39:].tolist() == [39, 39]
