@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 import traceback
 import warnings
@@ -76,6 +77,39 @@ def main(argv=None):
         return EXIT_FAILURE
     except Exception as error:  # an unexpected failure is still one line, not a traceback
         return _fail(args, f"internal error: {type(error).__name__}: {error}", EXIT_FAILURE)
+
+
+#: glibc's ``mallopt`` parameter for the size from which blocks get pages of their own.
+M_MMAP_THRESHOLD = -3
+#: Blocks below this come from the heap. Measured on `kinskel rig` of an 856k-vertex scan
+#: (2 cores, 3 runs each): 9.74 s median against 10.44 s, peak memory 1.45 GB against
+#: 1.33 GB; no change at 13k.
+HEAP_BLOCKS_UP_TO = 1 << 30
+
+
+def _reuse_freed_memory():
+    """Let big arrays come from memory the process freed, not from fresh pages.
+
+    glibc gives every block over 32 MB (an 856k-vertex scan's triangle tables) pages of its
+    own, zeroed by the kernel on first touch and returned when freed, so each such numpy
+    temporary pays for its pages again. Only the ``kinskel`` command does this, never a
+    program that imports kinskel_usd; a ``MALLOC_*`` variable in the environment (the user's
+    own tuning) leaves glibc as it is.
+    """
+    if not sys.platform.startswith("linux") or any(k.startswith("MALLOC_") for k in os.environ):
+        return
+    import ctypes
+
+    try:
+        ctypes.CDLL("libc.so.6").mallopt(M_MMAP_THRESHOLD, HEAP_BLOCKS_UP_TO)
+    except (OSError, AttributeError):  # not glibc (musl): nothing to tune
+        pass
+
+
+def command_line():
+    """The ``kinskel`` executable: :func:`main` with the process's memory tuned for it."""
+    _reuse_freed_memory()
+    return main()
 
 
 def _fail(args, error, code):
