@@ -26,7 +26,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..roles import LEFT, RIGHT
-from .feet import ankle_under_the_shin, ball_of_the_foot, one_side_pairs
+from .feet import ankle_under_the_shin, ball_of_the_foot, has_heel, one_side_pairs
 from .rays import RayCaster
 from .surface import enclosed_volume, mesh_parts, vertex_normals
 
@@ -261,7 +261,8 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
     positions = np.array(positions)
     part = mesh_parts(vertices, triangles)
     for foot, shin in one_side_pairs(roles, "foot", "shin"):
-        if methods[foot] != "contracted-tip" and part[seeds[foot][0]] == part[seeds[shin][0]]:
+        if (methods[foot] != "contracted-tip" and part[seeds[foot][0]] == part[seeds[shin][0]]
+                and has_heel(vertices, positions[foot], axes.up, axes.front)):
             continue  # the foot's own curve crosses the viewing line under the shin
         ankle = ankle_under_the_shin(contracted, positions[shin], lines[foot], axes.up,
                                      across=ACROSS_CURVE)

@@ -14,6 +14,13 @@ import numpy as np
 #: tip lies 0.76-1.0 of the way on the MakeHuman, Quaternius and generated bodies, their toe
 #: joints 0.64-0.94 (Cesium Man's and the Rigged Figure's, mid-foot, 0.04-0.18).
 TOE_SHARE = 0.85
+#: A foot has a heel when its sole reaches behind the ankle by more than this share of the
+#: foot's length. Measured with the ankle where the foot's own curve puts it: the real and
+#: game feet here 0.20-0.42 (MakeHuman, Quaternius, Cesium Man, the Rigged Figure), the
+#: generated bodies' capsule feet, which have no heel, 0.11-0.14.
+HEEL_SHARE = 0.17
+#: The foot is the surface within this share of the height beside the ankle, below it.
+FOOT_HALF_WIDTH = 0.03
 
 
 def one_side_pairs(roles, role, other):
@@ -69,3 +76,23 @@ def ball_of_the_foot(line, ankle, tip):
     entry, direction, _ = line
     behind, ahead = (np.array([ankle, tip]) - entry) @ direction
     return entry + direction * (behind + TOE_SHARE * (ahead - behind))
+
+
+def has_heel(vertices, ankle, up, front):
+    """Whether the foot under ``ankle`` reaches back behind it at the sole (a heel), by
+    ``HEEL_SHARE`` of its length from heel to toe tip along ``front``.
+
+    Without a heel (a capsule foot, a boot with none) the contracted foot cuts the corner
+    between shin and foot, and the ankle is better taken under the shin.
+    """
+    height = float(np.ptp(vertices @ up))
+    offsets = vertices - ankle
+    rise, ahead = offsets @ up, offsets @ front
+    beside = np.linalg.norm(offsets - np.outer(rise, up) - np.outer(ahead, front), axis=1)
+    foot = (beside < FOOT_HALF_WIDTH * height) & (rise < 0)
+    if not foot.any():
+        return True
+    sole = foot & (rise < 0.5 * rise[foot].min())
+    behind, length = -ahead[sole].min(), ahead[foot].max() - ahead[sole].min()
+    return bool(length > 0 and behind > HEEL_SHARE * length)
+

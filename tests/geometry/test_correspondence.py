@@ -110,3 +110,18 @@ def test_the_ball_of_the_foot_lies_back_from_the_toe_tip_towards_the_ankle():
     # on the viewing line, TOE_SHARE of the depth from the ankle to the tip
     assert np.allclose(ball[:2], entry[:2])
     assert np.isclose(ball[2], -0.01 + TOE_SHARE * 0.18)
+
+
+def test_a_foot_has_a_heel_when_its_sole_reaches_behind_the_ankle():
+    from kinskel_usd.geometry.feet import has_heel
+    from kinskel_usd.geometry.sample_body import capsule_union, surface_nets
+
+    up, front = np.array([0.0, 1, 0]), np.array([0.0, 0, 1])
+    shin = (np.array([0.0, 0.5, 0]), np.array([0.0, 0.08, 0]), 0.05, 0.04)
+    foot = (np.array([0.0, 0.08, 0]), np.array([0.0, 0.03, 0.2]), 0.04, 0.03)
+    heel = (np.array([0.0, 0.08, 0]), np.array([0.0, 0.035, -0.05]), 0.04, 0.035)
+    axes = [np.arange(-0.1, 0.1, 0.01), np.arange(-0.05, 0.6, 0.01), np.arange(-0.15, 0.3, 0.01)]
+    for capsules, heeled in (([shin, foot], False), ([shin, foot, heel], True)):
+        points, _ = surface_nets(capsule_union(axes, capsules, 0.01),
+                                 np.array([axis[0] for axis in axes]), 0.01)
+        assert has_heel(points, np.array([0.0, 0.08, 0.0]), up, front) == heeled

@@ -71,8 +71,9 @@ def test_generated_mannequin_and_skirt_get_the_cmu_tree(which):
     assert parents == CMU_PARENTS
     limbs = [error[n] for n in LIMBS]
     # measured 2026-12-16: mannequin 0.34 % mean, 1.11 % worst (a shoulder; the toes were
-    # 2.45 % before joints in a gap went to its middle); skirt 0.47 %, 1.56 %
-    worst = {"mannequin": 1.2, "skirt": 1.6}[which]
+    # 2.45 % before joints in a gap went to its middle); skirt 0.10 %, 0.35 % (its ankles,
+    # on heel-less feet, were 1.56 % before they went under the shin)
+    worst = {"mannequin": 1.2, "skirt": 1.0}[which]
     assert np.mean(limbs) <= 0.5 and max(limbs) <= worst, error
     # the generated trunk joints are centred, as kinskel's default spine puts them:
     # measured 1.09 % worst (the mannequin's neck, in the gap under its head), 0.44 %;
