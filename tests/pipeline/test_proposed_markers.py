@@ -26,7 +26,7 @@ MEASURED = {
     "mh_base_neutral": (1.21, 2.17, 1.24), "mh_male_young_average": (1.49, 2.91, 2.21),
     "mh_female_young_average": (0.90, 2.34, 1.56), "mh_female_young_athletic": (1.21, 2.14, 1.78),
     "cesium_man": (1.60, 2.96, 2.38), "rigged_figure": (2.24, 4.02, 3.30),
-    "quaternius_male": (1.43, 2.15, 2.34), "generated": (1.35, 2.39, 1.40),
+    "quaternius_male": (1.43, 2.15, 2.34), "generated": (1.23, 2.39, 1.40),
 }
 
 
