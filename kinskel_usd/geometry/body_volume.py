@@ -168,3 +168,28 @@ def path_to(predecessors, target):
     while predecessors[path[-1]] >= 0:
         path.append(int(predecessors[path[-1]]))
     return np.array(path)
+
+
+def grid_turn(vertices, up):
+    """The rotation about ``up`` (a grid axis) that lays the body's widest horizontal
+    direction (for a standing humanoid, its shoulders or its arms) along the nearest grid
+    axis, so that a body is voxelised the same way whichever way it faces. The identity
+    when ``up`` is not along a grid axis.
+
+    Returns
+    -------
+    (3, 3) float64 ndarray
+    """
+    up = np.asarray(up, dtype=np.float64)
+    if np.abs(up).max() < 1.0 - 1e-9:
+        return np.eye(3)
+    centred = np.asarray(vertices, dtype=np.float64) - np.mean(vertices, axis=0)
+    flat = centred - np.outer(centred @ up, up)
+    widest = np.linalg.svd(flat, full_matrices=False)[2][0]
+    across = np.eye(3)[np.abs(up) < 0.5]
+    target = across[np.argmax(np.abs(across @ widest))]
+    target = target if target @ widest > 0 else -target
+    angle = np.arctan2(np.cross(widest, target) @ up, widest @ target)
+    k = np.array([[0.0, -up[2], up[1]], [up[2], 0.0, -up[0]], [-up[1], up[0], 0.0]])
+    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
+

@@ -20,14 +20,14 @@ knows (markers a person clicked) replace the proposal and the shares are taken f
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from ..errors import NotHumanoidError
 from ..roles import CENTRE, LEFT, RIGHT, JointRoles
-from .body_volume import BodyVolume
+from .body_volume import BodyVolume, grid_turn
 from .limbs import find_extremities, limb_path
 from .rays import RayCaster
 
@@ -142,7 +142,19 @@ def propose_joints(vertices, triangles, up, *, front=None, known=None):
     """
     up = np.asarray(up, dtype=np.float64)
     up = up / np.linalg.norm(up)
-    known = {int(k): np.asarray(v, dtype=np.float64) for k, v in (known or {}).items()}
+    # proposed in a frame turned about up so the voxels lie along the body: measured on
+    # bodies facing 20-60 degrees off the axes, limbs mean 2.29-3.07 -> 1.27-2.36 % (the
+    # MakeHuman female), 1.83-2.06 -> 1.23-1.68 % (the generated one)
+    turn = grid_turn(vertices, up)
+    found = _propose(np.asarray(vertices, dtype=np.float64) @ turn.T, triangles, up,
+                     None if front is None else turn @ np.asarray(front, dtype=np.float64),
+                     {int(k): turn @ np.asarray(v, dtype=np.float64) for k, v in (known or {}).items()})
+    return replace(found, positions=found.positions @ turn, front=turn.T @ found.front,
+                   left=turn.T @ found.left)
+
+
+def _propose(vertices, triangles, up, front, known):
+    """:func:`propose_joints` on a body laid along the voxel grid."""
     volume = BodyVolume(vertices, triangles, up)
     sides = _known_sides(known)
     ends = find_extremities(volume, up, front=front, sides=sides)
@@ -159,7 +171,7 @@ def propose_joints(vertices, triangles, up, *, front=None, known=None):
 
     crown = limb_path(volume, medial, ends.head)
     narrowest, shoulders, quality = _neck(volume, crown, height, ends,
-                                          _HeadRays(vertices, triangles, crown, up, height))
+                                          _head_rays(vertices, triangles, crown, up, height))
     neck_s = NECK_SHARE * shoulders if shoulders else NARROW_NECK_SHARE * narrowest
     put("head", CENTRE, crown.at(min(HEAD_SHARE * narrowest, neck_s)), quality)
     neck = put("neck", CENTRE, crown.at(neck_s), quality)
@@ -347,8 +359,10 @@ def _neck(volume, crown, height, axes, rays):
     end = int(shoulders[0]) if len(shoulders) else len(along)
     # the voxels are too coarse for the neck (a few cells across, ties up to the chin):
     # its width and depth are taken on the surface itself
-    section = np.array([np.sqrt(rays.chord(crown.points[k], axes.left, volume.chord(crown.points[k], axes.left))
-                                * rays.chord(crown.points[k], axes.front, volume.chord(crown.points[k], axes.front)))
+    def chord(point, direction):  # on the surface; in voxels where the point is outside it
+        return rays.chord(point, direction) or volume.chord(point, direction)
+
+    section = np.array([np.sqrt(chord(crown.points[k], axes.left) * chord(crown.points[k], axes.front))
                         for k in along[:end]])
     if end < 3:
         return float(crown.arc[along[0]]), None, 0.0
@@ -359,24 +373,11 @@ def _neck(volume, crown, height, axes, rays):
             float(crown.arc[along[end]]) if len(shoulders) else None, quality)
 
 
-class _HeadRays:
-    """Chords of the surface through points of the head and neck, by rays against the
-    triangles within ``HEAD_SPAN`` of the crown (a shorter list of triangles to test)."""
-
-    def __init__(self, vertices, triangles, crown, up, height):
-        low = crown.points[0] @ up - (HEAD_SPAN[1] + 0.05) * height
-        keep = (np.asarray(vertices)[triangles] @ up).max(axis=1) > low
-        self._rays = RayCaster(vertices, np.asarray(triangles)[keep])
-
-    def chord(self, point, direction, fallback):
-        """Length of the surface's chord through ``point`` (inside) along ``direction``:
-        from the first crossing behind it to the first ahead, or ``fallback`` when the
-        line leaves the surface on one side only (the point lies outside)."""
-        ahead = self._rays.crossings(point, direction)[0]
-        behind = self._rays.crossings(point, -direction)[0]
-        if not len(ahead) or not len(behind):
-            return fallback
-        return float(ahead[0] + behind[0])
+def _head_rays(vertices, triangles, crown, up, height):
+    """Rays against the triangles within ``HEAD_SPAN`` of the crown (fewer to test)."""
+    low = crown.points[0] @ up - (HEAD_SPAN[1] + 0.05) * height
+    keep = (np.asarray(vertices)[triangles] @ up).max(axis=1) > low
+    return RayCaster(vertices, np.asarray(triangles)[keep])
 
 
 def _confidence(positions, feature, known, ends, height):

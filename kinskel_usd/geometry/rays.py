@@ -76,3 +76,13 @@ class RayCaster:
             distances, entering = distances[keep], entering[keep]
         return distances, entering
 
+    def chord(self, point, direction):
+        """Length of the surface's chord through ``point`` along unit ``direction``: from
+        the first crossing behind it to the first ahead; None when the line leaves the
+        surface on one side only or not at all (the point lies outside)."""
+        ahead = self.crossings(point, direction)[0]
+        behind = self.crossings(point, -np.asarray(direction, dtype=np.float64))[0]
+        if not len(ahead) or not len(behind):
+            return None
+        return float(ahead[0] + behind[0])
+

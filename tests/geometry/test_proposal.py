@@ -134,15 +134,3 @@ def test_sides_are_the_characters_own(humanoid):
         elif side == RIGHT:
             assert proposal.positions[k][0] < 0, role
 
-
-def test_head_chords_are_measured_on_the_surface():
-    from kinskel_usd.geometry.limbs import LimbPath
-    from kinskel_usd.geometry.proposal import _HeadRays
-
-    sphere = trimesh.creation.icosphere(subdivisions=4, radius=0.1)
-    crown = LimbPath(np.array([[0.0, 0.1, 0], [0, 0, 0]]), np.array([0.0, 0.1]),
-                     np.array([[0.0, -1, 0], [0, -1, 0]]), np.array([0.0, 0.1]))
-    rays = _HeadRays(sphere.vertices, sphere.faces, crown, np.array([0.0, 1, 0]), 1.0)
-    # through the centre: the diameter; from outside the surface: the fallback
-    assert abs(rays.chord(np.zeros(3), np.array([1.0, 0, 0]), -1.0) - 0.2) < 1e-3
-    assert rays.chord(np.array([0.0, 0, 0.5]), np.array([1.0, 0, 0]), -1.0) == -1.0

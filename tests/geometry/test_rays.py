@@ -45,3 +45,11 @@ def test_crossings_agree_with_trimesh_on_a_sphere():
         hit = origin + distances[0] * direction
         _, gap, _ = trimesh.proximity.closest_point_naive(sphere, hit[None])
         assert gap[0] < 1e-9
+
+
+def test_chords_are_measured_on_the_surface():
+    sphere = trimesh.creation.icosphere(subdivisions=4, radius=0.1)
+    rays = RayCaster(sphere.vertices, sphere.faces)
+    # through the centre: the diameter; from outside the surface: none
+    assert abs(rays.chord(np.zeros(3), np.array([1.0, 0, 0])) - 0.2) < 1e-3
+    assert rays.chord(np.array([0.0, 0, 0.5]), np.array([1.0, 0, 0])) is None
