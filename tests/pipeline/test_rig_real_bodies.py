@@ -92,10 +92,11 @@ def test_spine_in_the_back_is_makehumans_convention():
     assert all(np.allclose(limbs[n], middle_limbs[n]) for n in LIMBS)
 
 
+@pytest.mark.parametrize("rigged", [n for n in list(BODIES) + ["generated_humanoid"]
+                                    if n not in GLTF_TOES], indirect=True)
 def test_toes_seen_head_on_go_back_to_the_ball_of_the_foot(rigged):
+    # (the glTF rigs put their toe mid-foot: see GLTF_TOES)
     name, points, truth, result, markers = rigged
-    if name in GLTF_TOES:
-        pytest.skip("the glTF rigs put their toe mid-foot (see GLTF_TOES)")
     errors = _errors(points, truth, result)
     methods = {j["marker"]: j["placement"] for j in result.report.joints}
     # measured 0.01-0.74 %; at the toe's contracted tip they were 0.44-2.09 %
