@@ -1,6 +1,8 @@
 """``kinskel rig INPUT.usd -o OUTPUT.usda``: skeleton and binding for the body mesh."""
 from __future__ import annotations
 
+from ..options import SPINE_DEPTHS
+
 
 def add_parser(sub):
     parser = sub.add_parser("rig", help="build a skeleton inside the mesh and bind it",
@@ -16,7 +18,7 @@ def add_parser(sub):
                         help="bone-heat skin weights (default) or rigid nearest-bone ones")
     parser.add_argument("--max-influences", type=int, default=4,
                         help="joints that may move one point (default 4)")
-    parser.add_argument("--spine", choices=("middle", "back"), default="middle",
+    parser.add_argument("--spine", choices=SPINE_DEPTHS, default="middle",
                         help="where the hips, spine, neck and head joints sit between the "
                         "body's front and back: in the middle, as game and DCC rigs have them "
                         "(default), or in the back, nearer the real spine (MakeHuman's rig)")

@@ -192,4 +192,3 @@ def grid_turn(vertices, up):
     angle = np.arctan2(np.cross(widest, target) @ up, widest @ target)
     k = np.array([[0.0, -up[2], up[1]], [up[2], 0.0, -up[0]], [-up[1], up[0], 0.0]])
     return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
-

@@ -95,4 +95,3 @@ def has_heel(vertices, ankle, up, front):
     sole = foot & (rise < 0.5 * rise[foot].min())
     behind, length = -ahead[sole].min(), ahead[foot].max() - ahead[sole].min()
     return bool(length > 0 and behind > HEEL_SHARE * length)
-

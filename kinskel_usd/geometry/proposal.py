@@ -14,8 +14,8 @@ From the extremities and medial limb paths (:mod:`~kinskel_usd.geometry.limbs`):
 - **pelvis and spine**: between the hips and the neck, on the midline.
 
 The shares are human proportions (Drillis and Contini's segment lengths, checked on the
-8 humanoids with ground truth, from 5 sources); they hold for any size, and the landmarks they are taken between come
-from the body, so long or short limbs keep their own lengths. Joints the caller already
+8 humanoids with ground truth, from 5 sources); they hold for any size, and the landmarks
+they are taken between come from the body, so long or short limbs keep their own lengths. Joints the caller already
 knows (markers a person clicked) replace the proposal and the shares are taken from them.
 """
 from __future__ import annotations
@@ -146,9 +146,9 @@ def propose_joints(vertices, triangles, up, *, front=None, known=None):
     # bodies facing 20-60 degrees off the axes, limbs mean 2.29-3.07 -> 1.27-2.36 % (the
     # MakeHuman female), 1.83-2.06 -> 1.23-1.68 % (the generated one)
     turn = grid_turn(vertices, up)
+    known = {int(k): turn @ np.asarray(v, dtype=np.float64) for k, v in (known or {}).items()}
     found = _propose(np.asarray(vertices, dtype=np.float64) @ turn.T, triangles, up,
-                     None if front is None else turn @ np.asarray(front, dtype=np.float64),
-                     {int(k): turn @ np.asarray(v, dtype=np.float64) for k, v in (known or {}).items()})
+                     None if front is None else turn @ np.asarray(front, dtype=np.float64), known)
     return replace(found, positions=found.positions @ turn, front=turn.T @ found.front,
                    left=turn.T @ found.left)
 
@@ -362,8 +362,8 @@ def _neck(volume, crown, height, axes, rays):
     def chord(point, direction):  # on the surface; in voxels where the point is outside it
         return rays.chord(point, direction) or volume.chord(point, direction)
 
-    section = np.array([np.sqrt(chord(crown.points[k], axes.left) * chord(crown.points[k], axes.front))
-                        for k in along[:end]])
+    section = np.array([np.sqrt(chord(crown.points[k], axes.left)
+                                * chord(crown.points[k], axes.front)) for k in along[:end]])
     if end < 3:
         return float(crown.arc[along[0]]), None, 0.0
     widest = int(np.argmax(section))

@@ -85,4 +85,3 @@ class RayCaster:
         if not len(ahead) or not len(behind):
             return None
         return float(ahead[0] + behind[0])
-

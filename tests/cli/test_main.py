@@ -35,7 +35,8 @@ def test_spine_in_the_back_moves_the_trunk_joints_only(sample_asset, tmp_path):
         report = tmp_path / f"{spine}.json"
         assert main(["--quiet", "rig", str(sample_asset), "-o", str(tmp_path / f"{spine}.usda"),
                      "--spine", spine, "--report", str(report)]) == 0
-        positions[spine] = {j["name"]: j["position"] for j in json.loads(report.read_text())["joints"]}
+        joints = json.loads(report.read_text())["joints"]
+        positions[spine] = {j["name"]: j["position"] for j in joints}
     # the sample faces +Z: back is -Z
     behind = {n: positions["middle"][n][2] - positions["back"][n][2] for n in positions["back"]}
     assert all(behind[n] > 0.01 for n in ("Spine", "Spine1", "Neck", "Head")), behind
