@@ -92,14 +92,15 @@ class Extremities:
 
 
 def body_centre(volume):
-    """The voxel halfway along the longest geodesic path through the body."""
-    d, _ = volume.distances(int(np.argmax(volume.clearance)))
-    d[~np.isfinite(d)] = -1.0
-    start = int(np.argmax(d))
-    d, pred = volume.distances(start)
-    d[~np.isfinite(d)] = -1.0
-    path = path_to(pred, int(np.argmax(d)))
-    return int(path[np.argmin(np.abs(d[path] - d[path[0]] / 2))])
+    """The voxel nearest the body's centre of volume (a standing humanoid's belly).
+
+    It was the middle of the longest path through the body, which is the crotch when that
+    path runs from foot to foot and the belly when it runs from a hand to a foot; the two
+    are close in length, so turning the body by 20 degrees could move it from one to the
+    other, and the proposed hips by 6 % of the height (the MakeHuman base, 1.21 % limbs mean
+    facing +Z, 2.35 % turned 20 degrees; with the centre of volume 1.24 % at every angle).
+    """
+    return volume.nearest(volume.points.mean(axis=0))
 
 
 def branch_tips(volume, centre):

@@ -23,10 +23,10 @@ from realdata import BODIES, CMU_PARENTS, LIMBS, SPINE, TRUNK, body, character
 NONE = Markers((), np.zeros((0, 3)))
 #: body -> (limbs mean, limbs worst, trunk mean) measured, % of height
 MEASURED = {
-    "mh_base_neutral": (1.21, 2.17, 1.24), "mh_male_young_average": (1.49, 2.91, 2.21),
-    "mh_female_young_average": (0.90, 2.34, 1.56), "mh_female_young_athletic": (1.21, 2.14, 1.78),
-    "cesium_man": (1.60, 2.96, 2.38), "rigged_figure": (2.24, 4.02, 3.30),
-    "quaternius_male": (1.43, 2.15, 2.34), "generated": (1.23, 2.39, 1.40),
+    "mh_base_neutral": (1.24, 2.17, 1.32), "mh_male_young_average": (1.39, 2.22, 1.92),
+    "mh_female_young_average": (0.82, 2.34, 1.43), "mh_female_young_athletic": (0.85, 1.84, 1.36),
+    "cesium_man": (1.61, 2.96, 2.38), "rigged_figure": (2.48, 4.02, 3.54),
+    "quaternius_male": (1.32, 2.15, 2.56), "generated": (1.17, 1.81, 1.39),
 }
 
 
@@ -98,7 +98,7 @@ def test_any_facing_and_a_z_up_stage_give_the_same_rig(name, facing, z_up):
     mean, worst, trunk = _figures(error)
     limit_mean, limit_worst, limit_trunk = MEASURED[name]
     # the voxels are axis-aligned, so turning the body changes them: measured, the
-    # Quaternius worst is 2.15 % facing +Z, its knee 3.30 % facing -Z and +-X
+    # MakeHuman male's worst is 2.22 % facing +Z, its hip 3.29 % facing -Z
     assert mean <= limit_mean + 0.5 and worst <= limit_worst + 1.4 and trunk <= limit_trunk + 0.8
 
 
@@ -141,3 +141,18 @@ def test_knees_and_elbows_on_straight_limbs():
     _, error, _, _ = _rig(mesh, truth)
     joints = [side + joint for side in ("Left", "Right") for joint in ("Leg", "ForeArm")]
     assert max(error[n] for n in joints) <= 1.5, {n: round(error[n], 2) for n in joints}
+
+
+@pytest.mark.parametrize("name", ["mh_base_neutral", "generated"])
+def test_a_body_turned_any_angle_about_up_gets_the_same_proposals(name):
+    # measured: the MakeHuman base 1.24 % at 0, 20, 35 and 60 degrees; before the body's
+    # centre was its centre of volume, 1.21 % facing +Z and 2.35 % (its hips 7 % low)
+    # turned 20 degrees
+    mesh, truth = _subject(name)
+    means = []
+    for degrees in (0, 20, 35, 60):
+        _, error, parents, _ = _rig(mesh, truth, _turn(degrees))
+        assert parents == {n: CMU_PARENTS[n] for n in PROPOSED_NAMES}
+        means.append(_figures(error)[0])
+    assert max(means) - min(means) <= 0.3, means
+
