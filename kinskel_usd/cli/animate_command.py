@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from .retarget_command import add_options, motion_options
+from .rig_command import add_rig_arguments, rig_options
 
 
 def add_parser(sub):
@@ -13,6 +14,7 @@ def add_parser(sub):
     parser.add_argument("-o", "--output", required=True, help="the USD file to write")
     parser.add_argument("--markers", help="JSON markers in world space, instead of the stage's")
     parser.add_argument("--mesh", help="prim path of the body mesh")
+    add_rig_arguments(parser)
     add_options(parser)
     parser.set_defaults(run=run)
 
@@ -24,7 +26,8 @@ def run(args):
 
     with progress_for(args) as progress:
         report = animate_file(args.input, args.motion, args.output, markers=args.markers,
-                              mesh=args.mesh, report_path=args.report, overwrite=args.overwrite,
+                              mesh=args.mesh, options=rig_options(args),
+                              report_path=args.report, overwrite=args.overwrite,
                               progress=progress, **motion_options(args)).report
     if not args.quiet:
         moved = report["retarget"]

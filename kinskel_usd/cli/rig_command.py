@@ -14,6 +14,16 @@ def add_parser(sub):
     add_proposal_arguments(parser)
     parser.add_argument("--mesh", help="prim path of the body mesh (default: the only mesh)")
     parser.add_argument("--report", help="write a JSON report of joints, contraction and timings")
+    add_rig_arguments(parser)
+    parser.add_argument("--overwrite", action="store_true", help="allow replacing the input file")
+    parser.add_argument("--layer", action="store_true",
+                        help="write only the rig's opinions, in a layer that sublayers the input")
+    parser.set_defaults(run=run)
+
+
+def add_rig_arguments(parser):
+    """``--weights``, ``--max-influences``, ``--spine`` and ``--no-cache``: how the body is
+    rigged (read back by :func:`rig_options`)."""
     parser.add_argument("--weights", choices=("heat", "rigid"), default="heat",
                         help="bone-heat skin weights (default) or rigid nearest-bone ones")
     parser.add_argument("--max-influences", type=int, default=4,
@@ -23,10 +33,18 @@ def add_parser(sub):
                         "body's front and back: in the middle, as game and DCC rigs have them "
                         "(default), or in the back, nearer the real spine (MakeHuman's rig)")
     parser.add_argument("--no-cache", action="store_true", help="do not reuse a cached contraction")
-    parser.add_argument("--overwrite", action="store_true", help="allow replacing the input file")
-    parser.add_argument("--layer", action="store_true",
-                        help="write only the rig's opinions, in a layer that sublayers the input")
-    parser.set_defaults(run=run)
+
+
+def rig_options(args):
+    """The :class:`~kinskel_usd.options.RigOptions` of :func:`add_rig_arguments` and, where
+    the command has them, of :func:`add_proposal_arguments`."""
+    from ..options import RigOptions, axis_vector
+
+    front = getattr(args, "front", None)
+    return RigOptions(use_cache=not args.no_cache, weights=args.weights,
+                      max_influences=args.max_influences, spine=args.spine,
+                      propose=getattr(args, "propose", "auto"),
+                      front=axis_vector(front) if front else None)
 
 
 def add_proposal_arguments(parser, *, propose=True):
@@ -44,16 +62,12 @@ def add_proposal_arguments(parser, *, propose=True):
 
 def run(args):
     from ..api import rig_file
-    from ..options import RigOptions, axis_vector
+    from ..options import axis_vector
     from .progress import progress_for
 
     with progress_for(args) as progress:
         result = rig_file(args.input, args.output, markers=args.markers, mesh=args.mesh,
-                          report_path=args.report,
-                          options=RigOptions(use_cache=not args.no_cache, weights=args.weights,
-                                             max_influences=args.max_influences,
-                                             propose=args.propose, spine=args.spine,
-                                             front=axis_vector(args.front) if args.front else None),
+                          report_path=args.report, options=rig_options(args),
                           overwrite=args.overwrite, progress=progress, layer=args.layer,
                           up=axis_vector(args.up) if args.up else None)
     if not args.quiet:

@@ -137,6 +137,23 @@ def test_animate_rigs_and_retargets_in_one_go(sample_asset, tmp_path, capsys):
     assert set(report["retarget"]["foot_contacts"]) == {"LeftFoot", "RightFoot"}
 
 
+def test_animate_takes_the_rig_options(sample_asset, tmp_path):
+    need_data()
+    from realdata import DATA
+
+    positions = {}
+    for spine in ("middle", "back"):
+        report = tmp_path / f"{spine}.json"
+        assert main(["--quiet", "animate", str(sample_asset),
+                     str(DATA / "motion/cmu_cgspeed/02_01_walk.bvh"), "-o",
+                     str(tmp_path / f"{spine}.usda"), "--spine", spine, "--weights", "rigid",
+                     "--report", str(report)]) == 0
+        joints = json.loads(report.read_text())["rig"]["joints"]
+        positions[spine] = {j["name"]: j["position"] for j in joints}
+    # the sample faces +Z: the back is -Z
+    assert positions["middle"]["Spine1"][2] - positions["back"]["Spine1"][2] > 0.01
+
+
 def test_retarget_without_foot_fix(sample_asset, tmp_path):
     need_data()
     from realdata import DATA
