@@ -1,7 +1,7 @@
 """``kinskel rig INPUT.usd -o OUTPUT.usda``: skeleton and binding for the body mesh."""
 from __future__ import annotations
 
-from ..options import SPINE_DEPTHS
+from ..options import PROPOSE_MODES, SPINE_DEPTHS
 
 
 def add_parser(sub):
@@ -50,7 +50,7 @@ def rig_options(args):
 def add_proposal_arguments(parser, *, propose=True):
     """``--propose``, ``--front`` and ``--up``: how markers are proposed from the mesh."""
     if propose:
-        parser.add_argument("--propose", choices=("auto", "missing", "never"), default="auto",
+        parser.add_argument("--propose", choices=PROPOSE_MODES, default="auto",
                             help="propose markers from the mesh: when fewer than 9 are given "
                             "(auto, the default), for every standard joint not given "
                             "(missing), or never")

@@ -13,7 +13,7 @@ import numpy as np
 #: goes back to this share of the way from the ankle, along its viewing line. Measured: the
 #: tip lies 0.76-1.0 of the way on the MakeHuman, Quaternius and generated bodies, their toe
 #: joints 0.64-0.94 (Cesium Man's and the Rigged Figure's, mid-foot, 0.04-0.18).
-TOE_SHARE = 0.85
+BALL_SHARE = 0.85
 #: A foot has a heel when its sole reaches behind the ankle by more than this share of the
 #: foot's length. Measured with the ankle where the foot's own curve puts it: the real and
 #: game feet here 0.20-0.42 (MakeHuman, Quaternius, Cesium Man, the Rigged Figure), the
@@ -71,11 +71,11 @@ def ankle_under_the_shin(contracted, knee, line, up, *, across):
 
 
 def ball_of_the_foot(line, ankle, tip):
-    """The toe joint on its viewing line ``(entry, direction, length)``: ``TOE_SHARE`` of
+    """The toe joint on its viewing line ``(entry, direction, length)``: ``BALL_SHARE`` of
     the way from the ankle to the toe's contracted ``tip``, measured along the line."""
     entry, direction, _ = line
     behind, ahead = (np.array([ankle, tip]) - entry) @ direction
-    return entry + direction * (behind + TOE_SHARE * (ahead - behind))
+    return entry + direction * (behind + BALL_SHARE * (ahead - behind))
 
 
 def has_heel(vertices, ankle, up, front):

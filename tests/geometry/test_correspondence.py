@@ -102,14 +102,14 @@ def test_far_marker_warns():
 
 
 def test_the_ball_of_the_foot_lies_back_from_the_toe_tip_towards_the_ankle():
-    from kinskel_usd.geometry.feet import TOE_SHARE, ball_of_the_foot
+    from kinskel_usd.geometry.feet import BALL_SHARE, ball_of_the_foot
 
     entry, back = np.array([0.0, 0.03, 0.25]), np.array([0.0, 0.0, -1.0])
     ankle, tip = np.array([0.1, 0.08, -0.01]), np.array([0.0, 0.03, 0.17])
     ball = ball_of_the_foot((entry, back, 0.3), ankle, tip)
-    # on the viewing line, TOE_SHARE of the depth from the ankle to the tip
+    # on the viewing line, BALL_SHARE of the depth from the ankle to the tip
     assert np.allclose(ball[:2], entry[:2])
-    assert np.isclose(ball[2], -0.01 + TOE_SHARE * 0.18)
+    assert np.isclose(ball[2], -0.01 + BALL_SHARE * 0.18)
 
 
 def test_a_foot_has_a_heel_when_its_sole_reaches_behind_the_ankle():
