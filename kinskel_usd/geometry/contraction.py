@@ -5,9 +5,10 @@ Each iteration solves, in the least-squares sense,
     [ W_L L ]        [   0    ]
     [  W_H  ] V'  =  [ W_H V  ]
 
-through its normal equations ``(W_L^2 L^T L + W_H^2) V' = W_H^2 V`` (one sparse LU, three
-solves). L is the cotangent Laplacian of the current geometry, W_L grows by s_L every
-iteration and ``W_H,i = W_H,i^0 sqrt(A_i^0 / A_i)`` with A_i the one-ring area.
+through its normal equations ``(W_L^2 L^T L + W_H^2) V' = W_H^2 V`` (one sparse LDLᵀ, three
+solves; the matrix keeps its pattern, so the ordering is found at the first iteration only).
+L is the cotangent Laplacian of the current geometry, W_L grows by s_L every iteration and
+``W_H,i = W_H,i^0 sqrt(A_i^0 / A_i)`` with A_i the one-ring area.
 """
 from __future__ import annotations
 
@@ -126,12 +127,14 @@ def contract(vertices, triangles, *, options=None, progress=None, keep_iterates=
     stop_reason = f"reached {options.max_iterations} iterations"
     started = False
     stalls = 0
+    factor = None
     for iteration in range(1, options.max_iterations + 1):
         laplacian = cotangent_laplacian(current, triangles, mollify=options.mollify,
                                         row_cap=options.row_cap)
         system = (contraction_weight ** 2) * (laplacian.T @ laplacian) + sp.diags(attraction ** 2)
         rhs = (attraction ** 2)[:, None] * current
-        solved = spd_factor(system).solve(rhs)
+        factor = spd_factor(system, factor)
+        solved = factor.solve(rhs)
         if not np.isfinite(solved).all():
             if iteration == 1:
                 raise ContractionError("contraction produced non-finite points at the first iteration")

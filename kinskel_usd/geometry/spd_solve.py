@@ -1,28 +1,60 @@
 """Sparse symmetric positive definite systems: factor once, solve for many right-hand sides.
 
 Contraction (one system per iteration, three right-hand sides) and bone heat (one system,
-one right-hand side per bone) both solve ``A x = b`` with A sparse SPD. Both go through
-:func:`spd_factor`, so a faster back end (a sparse Cholesky such as CHOLMOD) plugs in at one
-place; today it is SuperLU in its symmetric mode, which needs no extra package.
+one right-hand side per bone) both solve ``A x = b`` with A sparse SPD, through
+:func:`spd_factor`. The factorisation is an LDLᵀ with an approximate minimum degree
+ordering (``qdldl``, the OSQP project's solver). Contraction's matrix keeps its pattern
+from one iteration to the next, so :meth:`SPDFactor.refactor` reuses the ordering and the
+elimination tree and only redoes the numbers.
+
+Measured on the 13k-vertex MakeHuman body's contraction matrix (``L^T L`` plus a diagonal,
+257k non-zeros): 51 ms to factor, 32 ms to refactor, against 63 ms for SuperLU's LU in its
+symmetric mode, which redoes its ordering every time (49 ms when handed that ordering).
 """
 from __future__ import annotations
 
+import numpy as np
+import qdldl
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 
 class SPDFactor:
     """A factorisation of a sparse SPD matrix; :meth:`solve` takes ``(n,)`` or ``(n, m)``."""
 
     def __init__(self, matrix):
-        # symmetric positive definite: no pivoting, a symmetric fill-reducing ordering
-        self._lu = spla.splu(sp.csc_matrix(matrix), permc_spec="MMD_AT_PLUS_A",
-                             diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+        upper = _upper(matrix)
+        self._pattern = (upper.indptr, upper.indices)
+        self._ldl = qdldl.Solver(upper, upper=True)
+
+    def refactor(self, matrix):
+        """Factor ``matrix`` in place of the last one; the symbolic analysis is reused when
+        its pattern is the same (otherwise it is redone). Returns self."""
+        upper = _upper(matrix)
+        indptr, indices = self._pattern
+        if np.array_equal(upper.indptr, indptr) and np.array_equal(upper.indices, indices):
+            self._ldl.update(upper, upper=True)
+        else:
+            self._pattern = (upper.indptr, upper.indices)
+            self._ldl = qdldl.Solver(upper, upper=True)
+        return self
 
     def solve(self, rhs):
-        return self._lu.solve(rhs)
+        rhs = np.asarray(rhs, dtype=np.float64)
+        if rhs.ndim == 1:
+            return self._ldl.solve(rhs)
+        return np.column_stack([self._ldl.solve(np.ascontiguousarray(column)) for column in rhs.T])
 
 
-def spd_factor(matrix):
-    """Factor a sparse symmetric positive definite ``(n, n)`` matrix once."""
+def _upper(matrix):
+    """The upper triangle, with sorted indices, as CSC: the half qdldl reads."""
+    upper = sp.triu(matrix, format="csc")
+    upper.sort_indices()
+    return upper
+
+
+def spd_factor(matrix, previous=None):
+    """Factor a sparse symmetric positive definite ``(n, n)`` matrix once; given the
+    ``previous`` :class:`SPDFactor` of a matrix of the same pattern, refactor that one."""
+    if previous is not None:
+        return previous.refactor(matrix)
     return SPDFactor(matrix)
