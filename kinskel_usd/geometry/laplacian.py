@@ -56,20 +56,19 @@ def cotangent_laplacian(vertices, triangles, *, mollify=1e-2, row_cap=1e4):
         rows += [i, j]
         cols += [j, i]
         weights += [half_cot, half_cot]
-    off = sp.csr_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
-                        shape=(n, n))
-    diagonal = np.asarray(off.sum(axis=1)).ravel()
-    laplacian = (off - sp.diags(diagonal)).tocsr()
+    rows, cols, weights = np.concatenate(rows), np.concatenate(cols), np.concatenate(weights)
+    diagonal = np.bincount(rows, weights, minlength=n)
     magnitude = np.abs(diagonal)
     factor = np.where(magnitude > row_cap, row_cap / np.maximum(magnitude, 1e-300), 1.0)
-    return (sp.diags(factor) @ laplacian).tocsr()
+    # one assembly, the diagonal with the rest: every row scaled by its factor
+    every = np.arange(n)
+    return sp.csr_matrix((np.concatenate([weights * factor[rows], -diagonal * factor]),
+                          (np.concatenate([rows, every]), np.concatenate([cols, every]))),
+                         shape=(n, n))
 
 
 def one_ring_areas(vertices, triangles):
     """Sum of the areas of the triangles around each vertex, ``(v,)``."""
     v = vertices[triangles]
     area = 0.5 * np.linalg.norm(np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]), axis=1)
-    rings = np.zeros(len(vertices))
-    for k in range(3):
-        np.add.at(rings, triangles[:, k], area)
-    return rings
+    return np.bincount(triangles.ravel(), np.repeat(area, 3), minlength=len(vertices))

@@ -31,6 +31,8 @@ class RayCaster:
         self.e2 = corners[:, 2] - self.v0
         self.centres = corners.mean(axis=1)
         self.radii = np.linalg.norm(corners - self.centres[:, None], axis=2).max(axis=1)
+        # how near the line must pass a centre, squared, with room for rounding
+        self.reach_squared = (self.radii * (1 + 1e-6) + 1e-9 * (1 + np.abs(self.centres).max())) ** 2
 
     def crossings(self, origin, direction, *, eps=1e-14):
         """Where a ray crosses the surface (Moeller-Trumbore), and whether it enters there.
@@ -53,8 +55,9 @@ class RayCaster:
         unit = direction / np.linalg.norm(direction)
         # only triangles whose bounding sphere the ray's line passes through
         offset = self.centres - origin
-        across = np.linalg.norm(offset - np.outer(offset @ unit, unit), axis=1)
-        near = np.flatnonzero(across <= self.radii * (1 + 1e-9) + 1e-12)
+        along = offset @ unit
+        across_squared = np.einsum("ij,ij->i", offset, offset) - along * along
+        near = np.flatnonzero(across_squared <= self.reach_squared)
         v0, e1, e2 = self.v0[near], self.e1[near], self.e2[near]
         p = np.cross(direction, e2)
         det = np.einsum("ij,ij->i", e1, p)
