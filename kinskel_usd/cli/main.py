@@ -107,9 +107,31 @@ def _reuse_freed_memory():
 
 
 def command_line():
-    """The ``kinskel`` executable: :func:`main` with the process's memory tuned for it."""
+    """The ``kinskel`` executable: :func:`main` with the process's memory tuned for it, and
+    no interpreter teardown once the command is done."""
     _reuse_freed_memory()
-    return main()
+    code = main()
+    _end_at_once(code)
+    return code
+
+
+def _end_at_once(code):
+    """End the process now, skipping the interpreter's teardown (module by module, then
+    usd-core's and scipy's libraries): 50 ms of a 1.05 s rig of 13k vertices, measured on 2
+    cores. Every file the command wrote is closed and renamed into place by then; the
+    streams are flushed here. A process with other threads still alive (a Dask client, a
+    server) exits the usual way, so that they are joined and shut down."""
+    import threading
+
+    if threading.active_count() > 1:
+        return
+    logging.shutdown()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # closed, or a broken pipe: nothing more to say
+            pass
+    os._exit(code)
 
 
 def _fail(args, error, code):

@@ -6,7 +6,7 @@ import struct
 import tempfile
 from pathlib import Path
 
-from pxr import Sdf, Tf, Usd, UsdGeom, UsdUtils
+from pxr import Sdf, Tf, Usd, UsdGeom
 
 from ..errors import BadInputError, KinskelError
 from ..files import replacing
@@ -42,6 +42,7 @@ def save_layer(layer, path):
                                              prefix=f".{path.name}.") as folder:
                 staging = os.path.join(folder, path.stem + ".usdc")
                 _export(layer, staging)
+                from pxr import UsdUtils  # only here: it costs 25 ms to import (UsdShade with it)
                 if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(staging), temporary):
                     raise KinskelError(f"{path}: could not package usdz")
             fix_zip_times(temporary)
