@@ -16,10 +16,15 @@ usda, text, takes 1.3 s more to open at 856k).
 skeletor==1.7.1`` in a venv of its own: it brings pandas, igraph and more, which kinskel does
 not need). Each size's kinskel runs then alternate with skeletor's ``pre.contract`` of the
 same mesh (after its ``pre.fix_mesh``, with the ``epsilon=0.1`` of its README), timed inside
-that process, and the ratio of the medians is printed: skeletor's contraction alone over
-kinskel's whole command.
+that process, and the ratios of the medians are printed: skeletor's contraction alone over
+kinskel's whole command, and over kinskel's contraction stage.
+
+The package is compiled to bytecode first, as an installed one is: with
+``PYTHONDONTWRITEBYTECODE`` set (some containers set it) every run would otherwise compile
+kinskel's modules again, 0.12 s of a 13k rig.
 """
 import argparse
+import compileall
 import json
 import os
 import statistics
@@ -70,6 +75,7 @@ def main():
     parser.add_argument("--skeletor", metavar="PYTHON",
                         help="a Python with skeletor 1.7.1, to time its contraction alternately")
     args = parser.parse_args()
+    compileall.compile_dir(ROOT / "kinskel_usd", quiet=1)
     folder = Path(tempfile.mkdtemp(prefix="kinskel-scale-"))
     points, triangles, truth, front = body("mh_base_neutral")
     markers = clicked_markers(points, triangles, truth, front)
@@ -86,13 +92,14 @@ def main():
                         "--markers", str(folder / "markers.json"), "--up-axis", "Y",
                         "--meters-per-unit", "0.1", "-o", str(asset), "--overwrite"],
                        check=True, cwd=ROOT)
-        times, peaks, skeletor = [], [], []
+        times, peaks, skeletor, contraction = [], [], [], []
         for _ in range(args.runs):
             report = folder / f"{label}.json"
             seconds, peak = run(["--quiet", "rig", str(asset), "-o", str(folder / f"{label}_rig.usdc"),
                                  "--report", str(report), "--no-cache"])
             times.append(seconds)
             peaks.append(peak)
+            contraction.append(json.loads(report.read_text())["timings_s"]["contract"])
             if args.skeletor:
                 skeletor.append(skeletor_contraction(args.skeletor, obj))
         done = json.loads(report.read_text())
@@ -106,8 +113,10 @@ def main():
             stages += " | farthest from 13k: " + ", ".join(
                 f"{n} {100 * np.linalg.norm(joints[n] - first[n]) / height:.2f}%" for n in worst)
         if skeletor:
-            stages = (f"skeletor contraction {statistics.median(skeletor):.2f} s = "
-                      f"{statistics.median(skeletor) / statistics.median(times):.1f}x kinskel  " + stages)
+            theirs = statistics.median(skeletor)
+            stages = (f"skeletor contraction {theirs:.2f} s = "
+                      f"{theirs / statistics.median(times):.1f}x kinskel's command, "
+                      f"{theirs / statistics.median(contraction):.1f}x its contraction  " + stages)
         print(f"{label:>6s} {len(p):9d} {statistics.median(times):8.2f} {max(peaks):9.0f} "
               f"{100 * apart:7.2f}% {100 * wrong:8.2f}%  {stages}", flush=True)
 
