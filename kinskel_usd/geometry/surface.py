@@ -136,7 +136,7 @@ def prepare_surface(points, face_counts, face_indices, *, name="mesh"):
 
     # weld: snap to a grid of the tolerance and merge equal keys
     keys = np.round(normalised / WELD_TOLERANCE).astype(np.int64)
-    first, point_vertex = _distinct_rows(keys)
+    first, point_vertex = distinct_rows(keys)
     vertices = normalised[first]
 
     triangles, _ = triangulate(face_counts, face_indices)
@@ -167,11 +167,11 @@ def prepare_surface(points, face_counts, face_indices, *, name="mesh"):
                    centre, scale, dropped)
 
 
-def _distinct_rows(keys):
+def distinct_rows(keys):
     """``np.unique(keys, axis=0, return_index=True, return_inverse=True)[1:]`` for an
-    ``(n, 3)`` int array, by a lexicographic sort (0.19 s where ``np.unique`` took 0.50 s
+    ``(n, k)`` int array, by a lexicographic sort (0.19 s where ``np.unique`` took 0.50 s
     for 856k points): the first row of each distinct key in key order, and each row's key."""
-    order = np.lexsort((keys[:, 2], keys[:, 1], keys[:, 0]))
+    order = np.lexsort(keys.T[::-1])
     ordered = keys[order]
     starts = np.r_[True, (ordered[1:] != ordered[:-1]).any(axis=1)] if len(keys) else np.zeros(0, bool)
     inverse = np.empty(len(keys), dtype=np.int64)

@@ -10,6 +10,7 @@ from pxr import Sdf, Tf, Usd, UsdGeom
 
 from ..errors import BadInputError, KinskelError
 from ..files import replacing
+from .layer_patch import save_as_patched_copy
 
 SUFFIXES = (".usda", ".usdc", ".usd", ".usdz")
 
@@ -31,10 +32,15 @@ def check_output_path(path, *, inputs=(), overwrite=False):
     return path
 
 
-def save_layer(layer, path):
-    """Export ``layer`` to ``path`` (.usda, .usdc, .usd or .usdz) atomically."""
+def save_layer(layer, path, *, source=None):
+    """Export ``layer`` to ``path`` (.usda, .usdc, .usd or .usdz) atomically; a .usdc from a
+    usdc ``source`` (the file the layer was made from) as a patched copy of that file (see
+    :mod:`~kinskel_usd.usd.layer_patch`)."""
     path = Path(path)
     with replacing(path) as temporary:
+        if source is not None and path.suffix.lower() == ".usdc":
+            if save_as_patched_copy(layer, source, temporary):
+                return
         if path.suffix.lower() == ".usdz":
             # the package's root layer takes the output's name (not the temporary file's),
             # and its entries a fixed time, so the same rig gives the same bytes
@@ -141,7 +147,7 @@ def save_output(stage, input_path, output_path, layer=False, digest=None):
         data = dict(stage.GetRootLayer().customLayerData)
         data[DIGEST_KEY] = digest
         stage.GetRootLayer().customLayerData = data
-    save_layer(stage.GetRootLayer(), output_path)
+    save_layer(stage.GetRootLayer(), output_path, source=None if layer else input_path)
 
 
 def recorded_digest(path):
