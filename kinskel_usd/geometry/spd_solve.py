@@ -8,8 +8,8 @@ from one iteration to the next, so :meth:`SPDFactor.refactor` reuses the orderin
 elimination tree and only redoes the numbers.
 
 Measured on the 13k-vertex MakeHuman body's contraction matrix (``L^T L`` plus a diagonal,
-257k non-zeros): 51 ms to factor, 32 ms to refactor, against 63 ms for SuperLU's LU in its
-symmetric mode, which redoes its ordering every time (49 ms when handed that ordering).
+257k non-zeros): 44 ms to factor, 22-27 ms to refactor, against 63 ms for SuperLU's LU in
+its symmetric mode, which redoes its ordering every time (49 ms when handed that ordering).
 """
 from __future__ import annotations
 
