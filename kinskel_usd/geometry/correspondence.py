@@ -40,6 +40,13 @@ CURVE_BAND = 0.02
 ALONG_CURVE = 0.9
 #: Where the line crosses a straight stretch of the curve (within acos(0.2) = 78 degrees
 #: of square), the middle of the cross-section is the steadier estimate of the same point.
+#: Between ACROSS_CURVE and ALONG_CURVE the depth slides from that middle to the curve's
+#: own, in proportion: the curve's depth moves with the triangulation (the MakeHuman base
+#: subdivided to 54-856k vertices and rigged on a 16k proxy: elbows and wrists 0.33-0.45 %
+#: of the height from the 13k rig's, 0.24-0.28 % sliding), and stepping from one to the
+#: other at one angle flipped joints from one triangulation to the next. Measured against
+#: the rigs (9 elbows, 14 wrists, 12 ankles of 8 bodies): elbows 0.95 -> 0.71 % mean, ankles
+#: 0.53 -> 0.44 % (worst 1.93 -> 0.69 %), wrists 0.26 -> 0.40 %.
 ACROSS_CURVE = 0.2
 #: A marker whose surface normal is within acos(0.8) = 37 degrees of the left-right axis,
 #: and whose front-back line through the body is shorter than half the line along its
@@ -337,9 +344,11 @@ def _viewing_line(point, normal, axes, rays, reach, outward, *, widest):
 def _curve_depth(entry, direction, length, contracted, knn_centre):
     """How deep along the viewing line the contracted curve passes, or None if it does not.
 
-    Returns ``(depth, method)``: where the line passes closest to the curve
-    (``"contracted"``), or, when the line runs along the curve (a toe seen from the front),
-    the depth of the marker's nearest neighbours on the contracted mesh (``"contracted-tip"``).
+    Returns ``(depth, method)``: where the line passes closest to the curve, drawn towards
+    the middle of the section the more squarely the curve crosses the line (``"contracted"``;
+    the middle itself, ``"cross-section"``, within acos(``ACROSS_CURVE``) of square), or,
+    when the line runs along the curve (a toe seen from the front), the depth of the
+    marker's nearest neighbours on the contracted mesh (``"contracted-tip"``).
     """
     offsets = contracted - entry
     along = offsets @ direction
@@ -351,13 +360,18 @@ def _curve_depth(entry, direction, length, contracted, knn_centre):
     if closest >= CURVE_MISS_RATIO * length:
         return None
     band = inside & (across < closest + CURVE_BAND * length)
+    depth = float(np.median(along[band]))
     meeting = contracted[inside][np.argmin(across[inside])]
     nearby = contracted[np.linalg.norm(contracted - meeting, axis=1) < 0.5 * length]
     if len(nearby) >= 3:
         spread = nearby - nearby.mean(axis=0)
-        curve_direction = np.linalg.svd(spread, full_matrices=False)[2][0]
-        if abs(curve_direction @ direction) > ALONG_CURVE:
+        tilt = abs(np.linalg.svd(spread, full_matrices=False)[2][0] @ direction)
+        if tilt > ALONG_CURVE:
             return float(np.clip((knn_centre - entry) @ direction, 0.0, length)), "contracted-tip"
-        if abs(curve_direction @ direction) < ACROSS_CURVE:
+        # from the middle of the section where the curve crosses the line square to the
+        # curve's own depth as it tilts towards the line, with no step between them
+        middle = float(np.clip((ALONG_CURVE - tilt) / (ALONG_CURVE - ACROSS_CURVE), 0.0, 1.0))
+        if middle == 1.0:
             return length / 2, "cross-section"
-    return float(np.median(along[band])), "contracted"
+        return middle * length / 2 + (1.0 - middle) * depth, "contracted"
+    return depth, "contracted"

@@ -40,9 +40,23 @@ def test_a_marker_in_the_crease_of_a_bent_limb_finds_the_bend():
     placed = place_joints(points, triangles, contracted, marker[None], joint_roles(["LeftForeArm"]), up=UP)
     assert placed.methods[0] == "contracted"
     # on the viewing line, inside the tube; contraction cuts the corner of a 70 degree bend,
-    # so the joint sits towards the crease by about 0.64 of the radius (measured)
+    # so the joint sits towards the crease, by 0.64 of the radius on the curve and 0.75
+    # drawn 0.3 of the way to the middle of the section (measured)
     assert np.allclose(placed.positions[0][1:], joint[1:], atol=1e-9)
-    assert np.linalg.norm(placed.positions[0] - joint) < 0.35  # radius 0.5
+    assert np.linalg.norm(placed.positions[0] - joint) < 0.4  # radius 0.5
+
+
+@pytest.mark.parametrize("angle, within", [(35.0, 0.1), (50.0, 0.2)])
+def test_a_milder_bend_is_found_near_the_middle_of_its_section(angle, within):
+    arm, triangles, elbow = bent_tube(radius=0.5, length=8.0, angle=angle, rings=80)
+    points = np.concatenate([arm + [0, 0, 5], arm - [0, 0, 5]])
+    triangles = np.concatenate([triangles, triangles + len(arm)])
+    contracted = contract(points, triangles).vertices
+    joint = elbow + [0, 0, 5]
+    marker = _surface_point(points, triangles, joint, np.array([-1.0, 0, 0]))
+    placed = place_joints(points, triangles, contracted, marker[None], joint_roles(["LeftForeArm"]), up=UP)
+    # measured 0.08 and 0.18 (0.14 and 0.22 on the curve alone)
+    assert np.linalg.norm(placed.positions[0] - joint) < within
 
 
 def test_body_axes_of_the_humanoid_face_front_and_know_it():
