@@ -27,7 +27,7 @@ from scipy.spatial import cKDTree
 
 from ..roles import LEFT, RIGHT
 from .feet import ankle_under_the_shin, ball_of_the_foot, has_heel, one_side_pairs
-from .rays import RayCaster
+from .rays import RayCaster, SurfacePatches
 from .surface import enclosed_volume, mesh_parts, vertex_normals
 
 #: The contracted curve counts as passing under a marker when it comes this close to the
@@ -64,6 +64,9 @@ TRUNK_DEPTHS = {"middle": {}, "back": {"pelvis": 0.55, "spine": 0.65, "neck": 0.
 #: generated mannequin's 2 cm gaps are 0.35-0.64 of its limbs' thickness; RobotExpressive's
 #: forearm plates, whose elbow lies inside the forearm part, 0.09 apart.
 GAP_SHARES = (0.2, 0.7)
+#: On a proxy, a viewing line's ends through the body are looked for on the full surface
+#: within this many of the proxy's mean edge lengths (decimation moves the surface by less).
+ON_THE_FULL_SURFACE = 2.0
 #: The surface normal at a marker is that of its few nearest vertices.
 NORMAL_NEIGHBOURS = 4
 #: A marker farther than this from the surface (fraction of the bounding-box diagonal) warns.
@@ -194,7 +197,7 @@ def _cross_section(point, direction, rays, reach, outward, *, widest=False):
 
 
 def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbours=16,
-                 names=None, trunk_depth=None):
+                 names=None, trunk_depth=None, full_surface=None):
     """Joint positions inside the body from markers on its surface.
 
     Parameters
@@ -217,6 +220,9 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
     trunk_depth : dict of str to float, optional
         Role -> where joints of that role sit between the front (0) and the back (1) of
         the body, for thick joints (one of :data:`TRUNK_DEPTHS`); default the middle.
+    full_surface : ((n, 3) ndarray, (m, 3) ndarray), optional
+        The full mesh, when ``vertices`` and ``triangles`` are a simplified proxy of it (same
+        frame): each viewing line's ends through the body are then taken on it.
 
     Returns
     -------
@@ -234,6 +240,10 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
     reach = 2.0 * size
     outward = enclosed_volume(vertices, triangles) >= 0
     rays = RayCaster(vertices, triangles)
+    if full_surface is not None:  # a proxy's surface lies within about an edge of the full one
+        within = ON_THE_FULL_SURFACE * float(np.linalg.norm(
+            vertices[triangles[:, 1]] - vertices[triangles[:, 0]], axis=1).mean())
+        patches = SurfacePatches(*full_surface, cell=within)
     positions, methods, lines = [], [], []
     thick_joints = roles.thick
     for j, (name, point) in enumerate(zip(names, markers)):
@@ -242,6 +252,8 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
         normal = normal / max(np.linalg.norm(normal), 1e-300)
         direction, entry, length = _viewing_line(point, normal, axes, rays, reach, outward,
                                                  widest=thick)
+        if full_surface is not None and length > 0:
+            entry, length = patches.chord(entry, direction, length, within, outward=outward)
         lines.append((entry, direction, length))
         knn_centre = contracted[seeds[j]].mean(axis=0)
         off_surface = _surface_gap(point, direction, rays, reach) if length > 0 else distances[j, 0]

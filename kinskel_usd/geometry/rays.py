@@ -88,3 +88,67 @@ class RayCaster:
         if not len(ahead) or not len(behind):
             return None
         return float(ahead[0] + behind[0])
+
+
+class SurfacePatches:
+    """The triangles of a big surface near a point, found through a grid of their first
+    corners, as a :class:`RayCaster` of their own (rays near a point of a scan without
+    testing all of its triangles).
+
+    Parameters
+    ----------
+    vertices : (v, 3) float64 ndarray
+    triangles : (t, 3) int64 ndarray
+    cell : float
+        The grid's spacing, about the radius of the patches asked for, and longer than the
+        surface's edges: a patch holds the triangles whose first corner lies within a cell
+        more than its radius (1.7M triangles of an 856k-vertex scan: 0.1 s to index).
+    """
+
+    def __init__(self, vertices, triangles, cell):
+        self.vertices = np.asarray(vertices, dtype=np.float64)
+        self.triangles = np.asarray(triangles, dtype=np.int64)
+        self.corners = self.vertices[self.triangles[:, 0]]
+        self.cell = float(cell)
+        self.low = self.corners.min(axis=0)
+        cells = ((self.corners - self.low) * (1.0 / self.cell)).astype(np.int64)  # >= 0: floors
+        self.shape = cells.max(axis=0) + 1
+        keys = np.ravel_multi_index(cells.T, self.shape)
+        self.order = np.argsort(keys, kind="stable")
+        self.keys = keys[self.order]
+
+    def near(self, point, radius):
+        """A :class:`RayCaster` of the triangles within ``radius`` of ``point`` (some a
+        little farther), or None when there are none."""
+        reach = radius + self.cell
+        low = np.floor((point - reach - self.low) / self.cell).astype(np.int64)
+        high = np.floor((point + reach - self.low) / self.cell).astype(np.int64)
+        low, high = np.maximum(low, 0), np.minimum(high, self.shape - 1)
+        if (high < low).any():
+            return None
+        ranges = np.meshgrid(*(np.arange(a, b + 1) for a, b in zip(low, high)), indexing="ij")
+        keys = np.ravel_multi_index([r.ravel() for r in ranges], self.shape)
+        starts = np.searchsorted(self.keys, keys, side="left")
+        ends = np.searchsorted(self.keys, keys, side="right")
+        found = np.concatenate([self.order[a:b] for a, b in zip(starts, ends)])
+        found = found[np.linalg.norm(self.corners[found] - point, axis=1) <= reach]
+        return RayCaster(self.vertices, self.triangles[found]) if len(found) else None
+
+    def chord(self, entry, direction, length, within, *, outward=True):
+        """The chord ``entry + s * direction`` (``0 <= s <= length``, ``direction`` of unit
+        length) of another surface near this one (a proxy of it), each end moved to the
+        nearest place within ``within`` where the line enters (first end) or leaves (second
+        end) this surface; an end with no such place stays. Returns ``(entry, length)``.
+        ``outward``: whether the triangles' normals point out of the body."""
+        ends = []
+        for at, entering in ((0.0, True), (length, False)):
+            end = entry + direction * at
+            rays = self.near(end, within)
+            if rays is not None:
+                hits, into = rays.crossings(end - direction * within, direction)
+                hits, into = hits - within, into if outward else ~into
+                hits = hits[(into == entering) & (np.abs(hits) <= within)]
+                if len(hits):
+                    end = end + direction * hits[np.argmin(np.abs(hits))]
+            ends.append(end)
+        return ends[0], max(float((ends[1] - ends[0]) @ direction), 0.0)

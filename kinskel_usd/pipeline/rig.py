@@ -168,12 +168,14 @@ def contract(surface, *, options, progress=None):
                             progress=progress)
 
 
-def place(surface, contracted, markers, roles, up, *, options):
-    """Each marker's joint inside the body."""
+def place(full, surface, contracted, markers, roles, up, *, options):
+    """Each marker's joint inside the body; on a proxy, the viewing lines' ends through
+    the body taken on the full surface."""
     return place_joints(surface.vertices, surface.triangles, contracted.vertices,
                         surface.to_normalised(markers.positions), roles,
                         up=np.asarray(up, dtype=np.float64), neighbours=options.neighbours,
-                        names=markers.names, trunk_depth=TRUNK_DEPTHS[options.spine])
+                        names=markers.names, trunk_depth=TRUNK_DEPTHS[options.spine],
+                        full_surface=(full.vertices, full.triangles) if surface.carried else None)
 
 
 def tree(mesh, surface, contracted, placement, markers, roles, *, options):
@@ -302,7 +304,7 @@ RIG_STAGES = (
     Stage("roles", marker_roles, ("markers",)),
     Stage("contract", contract, ("proxy",), option_fields=("contraction",), cached=True,
           reports_progress=True),
-    Stage("place", place, ("proxy", "contract", "markers", "roles", "up"),
+    Stage("place", place, ("intake", "proxy", "contract", "markers", "roles", "up"),
           option_fields=("neighbours", "spine")),
     Stage("tree", tree, ("mesh", "proxy", "contract", "place", "markers", "roles")),
     Stage("frames", frames, ("place", "tree")),

@@ -53,3 +53,39 @@ def test_chords_are_measured_on_the_surface():
     # through the centre: the diameter; from outside the surface: none
     assert abs(rays.chord(np.zeros(3), np.array([1.0, 0, 0])) - 0.2) < 1e-3
     assert rays.chord(np.array([0.0, 0, 0.5]), np.array([1.0, 0, 0])) is None
+
+
+def test_patches_hold_every_triangle_near_a_point():
+    from kinskel_usd.geometry.rays import SurfacePatches
+
+    sphere = trimesh.creation.icosphere(subdivisions=4)
+    vertices, triangles = np.asarray(sphere.vertices), np.asarray(sphere.faces)
+    patches = SurfacePatches(vertices, triangles, cell=0.1)
+    point = np.array([0.0, 0.0, 1.0])
+    rays = patches.near(point, 0.1)
+    # every triangle with a corner within the radius is there
+    corners = vertices[triangles]
+    near = np.linalg.norm(corners - point, axis=2).min(axis=1) <= 0.1
+    held = {tuple(c) for c in np.round(rays.v0, 12)}
+    assert all(tuple(c) in held for c in np.round(corners[near, 0], 12))
+    assert len(rays.v0) < len(triangles) / 4  # and not the whole sphere
+    assert patches.near(np.array([5.0, 5.0, 5.0]), 0.1) is None
+
+
+def test_a_chord_of_a_coarse_surface_ends_on_the_fine_one():
+    from kinskel_usd.geometry.rays import SurfacePatches
+
+    coarse = trimesh.creation.icosphere(subdivisions=1)
+    fine = trimesh.creation.icosphere(subdivisions=5)
+    rays = RayCaster(np.asarray(coarse.vertices), np.asarray(coarse.faces))
+    origin, direction = np.array([0.31, 0.22, -3.0]), np.array([0.0, 0.0, 1.0])
+    hits, _ = rays.crossings(origin, direction)
+    entry, length = origin + direction * hits[0], hits[1] - hits[0]
+    patches = SurfacePatches(np.asarray(fine.vertices), np.asarray(fine.faces), cell=0.2)
+    refined, refined_length = patches.chord(entry, direction, length, 0.2)
+    exact = np.sqrt(1 - 0.31 ** 2 - 0.22 ** 2)  # the unit sphere's half chord there
+    assert abs(refined[2] + exact) < 2e-3 and abs(refined_length - 2 * exact) < 4e-3
+    assert abs(entry[2] + exact) > 1e-2  # the coarse sphere's ends were off by more
+    # with no surface that near, the ends stay
+    same, same_length = patches.chord(entry, direction, length, 1e-6)
+    assert np.allclose(same, entry) and same_length == length
