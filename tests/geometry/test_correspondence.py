@@ -28,16 +28,22 @@ def test_a_marker_anywhere_around_a_straight_limb_gives_the_axis_point():
         assert np.linalg.norm(placed.positions[0] - joint) < 0.05
 
 
-def test_a_marker_in_the_crease_of_a_bent_limb_finds_the_bend():
-    # two arms side by side (along z), each bent forwards (towards -x) at the elbow, so
-    # that the body is thinnest front to back (x) as a body is
-    arm, triangles, elbow = bent_tube(radius=0.5, length=8.0, angle=70.0, rings=80)
+def _elbow_in_bent_arms(angle):
+    """The placed joint and the true one of an elbow marked in the crease of two arms side
+    by side (along z), each bent forwards (towards -x) by ``angle``, so that the body is
+    thinnest front to back (x) as a body is."""
+    arm, triangles, elbow = bent_tube(radius=0.5, length=8.0, angle=angle, rings=80)
     points = np.concatenate([arm + [0, 0, 5], arm - [0, 0, 5]])
     triangles = np.concatenate([triangles, triangles + len(arm)])
     contracted = contract(points, triangles).vertices
     joint = elbow + [0, 0, 5]
     marker = _surface_point(points, triangles, joint, np.array([-1.0, 0, 0]))
     placed = place_joints(points, triangles, contracted, marker[None], joint_roles(["LeftForeArm"]), up=UP)
+    return placed, joint
+
+
+def test_a_marker_in_the_crease_of_a_bent_limb_finds_the_bend():
+    placed, joint = _elbow_in_bent_arms(70.0)
     assert placed.methods[0] == "contracted"
     # on the viewing line, inside the tube; contraction cuts the corner of a 70 degree bend,
     # so the joint sits towards the crease, by 0.64 of the radius on the curve and 0.75
@@ -48,13 +54,7 @@ def test_a_marker_in_the_crease_of_a_bent_limb_finds_the_bend():
 
 @pytest.mark.parametrize("angle, within", [(35.0, 0.1), (50.0, 0.2)])
 def test_a_milder_bend_is_found_near_the_middle_of_its_section(angle, within):
-    arm, triangles, elbow = bent_tube(radius=0.5, length=8.0, angle=angle, rings=80)
-    points = np.concatenate([arm + [0, 0, 5], arm - [0, 0, 5]])
-    triangles = np.concatenate([triangles, triangles + len(arm)])
-    contracted = contract(points, triangles).vertices
-    joint = elbow + [0, 0, 5]
-    marker = _surface_point(points, triangles, joint, np.array([-1.0, 0, 0]))
-    placed = place_joints(points, triangles, contracted, marker[None], joint_roles(["LeftForeArm"]), up=UP)
+    placed, joint = _elbow_in_bent_arms(angle)
     # measured 0.08 and 0.18 (0.14 and 0.22 on the curve alone)
     assert np.linalg.norm(placed.positions[0] - joint) < within
 
