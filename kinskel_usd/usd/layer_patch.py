@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import shutil
 
-from pxr import Sdf
+from pxr import Sdf, Tf
 
 #: The first bytes of a usdc (crate) file.
 CRATE_MAGIC = b"PXR-USDC"
@@ -52,8 +52,8 @@ def save_as_patched_copy(layer, source, target):
             _patch(copy, layer)
         if not _same_order(copy, layer) or not copy.Save():
             return False
-    except Exception:  # a field usd-core will not set this way: write the layer anew
-        return False
+    except (Tf.ErrorException, KeyError, ValueError):  # a field usd-core will not set or
+        return False  # clear this way, a spec it will not remove: write the layer anew
     return True
 
 
