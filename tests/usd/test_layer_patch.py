@@ -1,5 +1,6 @@
 """A usdc output written as a patched copy of its usdc input holds what writing it anew
-holds: the same composed stage, on plain, layered, varianted and already rigged inputs."""
+holds: the same composed stage, on plain, layered, varianted and already rigged inputs, and
+for an animated character."""
 import re
 import shutil
 
@@ -83,4 +84,15 @@ def test_variants_are_written_anew(sample_usdc, tmp_path):
     varied = Usd.Stage.Open(str(asset))
     assert not save_as_patched_copy(varied.GetRootLayer(), asset, tmp_path / "out.usdc")
     patched, anew = _rig_both_ways(asset, tmp_path)
+    assert _composed(patched) == _composed(anew)
+
+
+def test_an_animated_usdc_holds_what_writing_anew_holds(sample_usdc, tmp_path):
+    from realdata import DATA, need_data
+
+    need_data()
+    walk = DATA / "motion/cmu_cgspeed/02_01_walk.bvh"
+    patched, anew = tmp_path / "walk.usdc", tmp_path / "walk.usda"
+    for output in (patched, anew):
+        assert main(["--quiet", "animate", str(sample_usdc), str(walk), "-o", str(output)]) == 0
     assert _composed(patched) == _composed(anew)
