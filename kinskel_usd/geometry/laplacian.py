@@ -4,6 +4,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from .surface import triangle_areas
+
 
 def edge_lengths(vertices, triangles):
     """Length of the edge opposite each corner, ``(t, 3)``."""
@@ -69,6 +71,5 @@ def cotangent_laplacian(vertices, triangles, *, mollify=1e-2, row_cap=1e4):
 
 def one_ring_areas(vertices, triangles):
     """Sum of the areas of the triangles around each vertex, ``(v,)``."""
-    v = vertices[triangles]
-    area = 0.5 * np.linalg.norm(np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]), axis=1)
+    area = triangle_areas(vertices, triangles)
     return np.bincount(triangles.ravel(), np.repeat(area, 3), minlength=len(vertices))

@@ -212,8 +212,11 @@ def unique_edges(triangles):
 
 def enclosed_volume(vertices, triangles):
     """Signed volume enclosed by a closed, consistently oriented surface."""
-    v = vertices[triangles]
-    return float(np.einsum("ij,ij->i", v[:, 0], np.cross(v[:, 1], v[:, 2])).sum() / 6.0)
+    a, b, c = (vertices[triangles[:, k]] for k in range(3))
+    # a . (b x c), the cross product written out (np.cross is three times slower)
+    return float((a[:, 0] * (b[:, 1] * c[:, 2] - b[:, 2] * c[:, 1])
+                  + a[:, 1] * (b[:, 2] * c[:, 0] - b[:, 0] * c[:, 2])
+                  + a[:, 2] * (b[:, 0] * c[:, 1] - b[:, 1] * c[:, 0])).sum() / 6.0)
 
 
 def mesh_parts(vertices, triangles, edges=None):
