@@ -22,7 +22,9 @@ class SPDFactor:
     """A factorisation of a sparse SPD matrix; :meth:`solve` takes ``(n,)`` or ``(n, m)``."""
 
     def __init__(self, matrix):
-        upper = _upper(matrix)
+        self._factor(_upper(matrix))
+
+    def _factor(self, upper):
         self._pattern = (upper.indptr, upper.indices)
         self._ldl = qdldl.Solver(upper, upper=True)
 
@@ -34,8 +36,7 @@ class SPDFactor:
         if np.array_equal(upper.indptr, indptr) and np.array_equal(upper.indices, indices):
             self._ldl.update(upper, upper=True)
         else:
-            self._pattern = (upper.indptr, upper.indices)
-            self._ldl = qdldl.Solver(upper, upper=True)
+            self._factor(upper)
         return self
 
     def solve(self, rhs):
@@ -47,7 +48,7 @@ class SPDFactor:
 
 def _upper(matrix):
     """The upper triangle, with sorted indices, as CSC: the half qdldl reads. (Taken from
-    the CSC columns directly: ``scipy.sparse.triu`` goes through COO, 4.4 ms against 1.5 ms
+    the CSC columns directly: ``scipy.sparse.triu`` goes through COO, 4.4 ms against 1.8 ms
     for the 13k body's contraction matrix.)"""
     full = sp.csc_matrix(matrix)
     full.sort_indices()

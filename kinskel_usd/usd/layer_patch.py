@@ -41,16 +41,22 @@ def save_as_patched_copy(layer, source, target):
     file or the layer has what a patch does not mirror: variants, or a prim's children in
     another order than in the copy.
     """
-    if not is_crate_file(source) or _has_variants(layer):
+    if not is_crate_file(source):
+        return False
+    wanted = _spec_paths(layer)
+    if _has_variants(wanted):
         return False
     shutil.copyfile(source, target)
     copy = Sdf.Layer.FindOrOpen(str(target))
-    if copy is None or _has_variants(copy):
+    if copy is None:
+        return False
+    present = _spec_paths(copy)
+    if _has_variants(present):
         return False
     try:
         with Sdf.ChangeBlock():
-            _patch(copy, layer)
-        if not _same_order(copy, layer) or not copy.Save():
+            _patch(copy, layer, wanted, present)
+        if not _same_order(copy, layer, wanted) or not copy.Save():
             return False
     except (Tf.ErrorException, KeyError, ValueError):  # a field usd-core will not set or
         return False  # clear this way, a spec it will not remove: write the layer anew
@@ -58,18 +64,19 @@ def save_as_patched_copy(layer, source, target):
 
 
 def _spec_paths(layer):
+    """The paths of the layer's prim and property specs (targets and connections are
+    fields of their property)."""
     paths = []
     layer.Traverse(Sdf.Path.absoluteRootPath, paths.append)
     return {p for p in paths if not (p.IsTargetPath() or p.IsRelationalAttributePath())}
 
 
-def _has_variants(layer):
-    return any(p.ContainsPrimVariantSelection() for p in _spec_paths(layer))
+def _has_variants(paths):
+    return any(p.ContainsPrimVariantSelection() for p in paths)
 
 
-def _patch(copy, layer):
-    """Make ``copy``'s specs and fields those of ``layer``."""
-    wanted, present = _spec_paths(layer), _spec_paths(copy)
+def _patch(copy, layer, wanted, present):
+    """Make ``copy``'s specs (paths ``present``) and fields those of ``layer`` (``wanted``)."""
     copied = set()
     for path in sorted(wanted, key=lambda p: p.pathElementCount):  # parents first
         if path.GetParentPath() in copied or (path.IsPropertyPath() and path.GetPrimPath() in copied):
@@ -101,11 +108,11 @@ def _patch_fields(mine, theirs):
             mine.SetInfo(key, value)
 
 
-def _same_order(copy, layer):
+def _same_order(copy, layer, paths):
     """Whether every prim's children come in the same order in both. (Properties may not:
     a flattened layer lists them by name, a copy as they were authored; a stage lists them
     by name either way.)"""
-    for path in _spec_paths(layer):
+    for path in paths:
         if not path.IsPropertyPath() and (list(copy.GetObjectAtPath(path).nameChildren.keys())
                                           != list(layer.GetObjectAtPath(path).nameChildren.keys())):
             return False
