@@ -15,7 +15,7 @@ line. Where along that line is decided in one of two ways:
   or when the contracted curve does not pass under the marker at all.
 
 Feet and toes seen head-on, and joints in the gap between two separate parts, are then
-moved (:mod:`kinskel_usd.geometry.feet`, :func:`_across_the_gap`).
+moved (:mod:`kinskel_usd.geometry.feet`, :mod:`kinskel_usd.geometry.part_joints`).
 """
 from __future__ import annotations
 
@@ -26,6 +26,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..roles import LEFT, RIGHT
+from .part_joints import across_the_gap, along_the_bone, segment_roots
 from .feet import ankle_under_the_shin, ball_of_the_foot, has_heel, one_side_pairs
 from .rays import RayCaster, SurfacePatches
 from .surface import enclosed_volume, mesh_parts, vertex_normals
@@ -59,11 +60,6 @@ SIDE_CHORD = 0.5
 #: source's rig but MakeHuman's centres them (0.42-0.58); MakeHuman's spine is the real
 #: one, in the back (Spine 0.72-0.79, Spine1 0.65-0.88, Neck 0.69-0.74).
 TRUNK_DEPTHS = {"middle": {}, "back": {"pelvis": 0.55, "spine": 0.65, "neck": 0.6, "head": 0.6}}
-#: Two parts a gap of between these shares of the body's thickness apart at a joint are
-#: the two sides of a gap the joint sits in (see :func:`_across_the_gap`). Measured: the
-#: generated mannequin's 2 cm gaps are 0.35-0.64 of its limbs' thickness; RobotExpressive's
-#: forearm plates, whose elbow lies inside the forearm part, 0.09 apart.
-GAP_SHARES = (0.2, 0.7)
 #: On a proxy, a viewing line's ends through the body are looked for on the full surface
 #: within this many of the proxy's mean edge lengths (decimation moves the surface by less).
 ON_THE_FULL_SURFACE = 2.0
@@ -150,27 +146,9 @@ def body_axes(vertices, up, roles=None, positions=None):
 
 def _inside_spans(point, direction, rays, reach, outward):
     """The stretches of the line ``point + s * direction`` inside the surface, as
-    ``(start, end)`` pairs of ``s`` in ascending order.
-
-    Crossings are counted in and out, so that where separate parts interpenetrate (a hip
-    ball inside the thigh and the trunk) their overlap is one stretch; an exit with
-    nothing entered (an open part seen from inside) is ignored.
-    """
-    hits, entering = rays.crossings(point - direction * reach, direction)
-    if not outward:
-        entering = ~entering
-    hits = hits - reach
-    spans, depth, start = [], 0, None
-    for at, enters in zip(hits, entering):
-        if enters:
-            if depth == 0:
-                start = at
-            depth += 1
-        elif depth > 0:
-            depth -= 1
-            if depth == 0:
-                spans.append((start, at))
-    return spans
+    ``(start, end)`` pairs of ``s`` in ascending order (see :meth:`RayCaster.spans`)."""
+    return [(start - reach, end - reach)
+            for start, end in rays.spans(point - direction * reach, direction, outward=outward)]
 
 
 def _surface_gap(point, direction, rays, reach):
@@ -244,17 +222,18 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
         within = ON_THE_FULL_SURFACE * float(np.linalg.norm(
             vertices[triangles[:, 1]] - vertices[triangles[:, 0]], axis=1).mean())
         patches = SurfacePatches(*full_surface, cell=within)
-    positions, methods, lines = [], [], []
+    positions, methods, lines, chords = [], [], [], []
     thick_joints = roles.thick
     for j, (name, point) in enumerate(zip(names, markers)):
         role, thick = roles.roles[j], bool(thick_joints[j])
         normal = normals[seeds[j][:NORMAL_NEIGHBOURS]].sum(axis=0)
         normal = normal / max(np.linalg.norm(normal), 1e-300)
-        direction, entry, length = _viewing_line(point, normal, axes, rays, reach, outward,
-                                                 widest=thick)
+        direction, entry, length, front_chord = _viewing_line(point, normal, axes, rays, reach,
+                                                              outward, widest=thick)
         if full_surface is not None and length > 0:
             entry, length = patches.chord(entry, direction, length, within, outward=outward)
         lines.append((entry, direction, length))
+        chords.append(front_chord)
         knn_centre = contracted[seeds[j]].mean(axis=0)
         off_surface = _surface_gap(point, direction, rays, reach) if length > 0 else distances[j, 0]
         if off_surface > FAR_FROM_SURFACE * size:
@@ -289,11 +268,18 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
             positions[foot], methods[foot] = ankle, "under-shin"
     for j in range(len(markers)):
         if not thick_joints[j] and methods[j] != "under-shin" and lines[j][2] > 0:
-            # a line grazing a part's rounded end is shorter than the limb is thick
-            middle = _across_the_gap(vertices, contracted, part, tree, seeds[j][0], positions[j],
-                                     max(lines[j][2], 2 * distances[j, -1]))
+            # the body's thickness from the front (a line along the normal at a part's
+            # end runs along the limb; one grazing its rounded end is shorter than the
+            # limb is thick)
+            middle = across_the_gap(vertices, contracted, part, tree, seeds[j][0], positions[j],
+                                    max(chords[j], 2 * distances[j, -1]), markers[j])
             if middle is not None:
                 positions[j], methods[j] = middle, "gap"
+    for j, child in segment_roots(roles):
+        root = along_the_bone(vertices, triangles, contracted, part, markers[j],
+                              positions[child], outward=outward)
+        if root is not None:
+            positions[j], methods[j] = root, "gap"
     for toe, foot in one_side_pairs(roles, "toe", "foot"):
         if methods[toe] == "contracted-tip":
             positions[toe], methods[toe] = ball_of_the_foot(lines[toe], positions[foot],
@@ -305,52 +291,24 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
     return JointPlacement(positions, tuple(methods), own, axes)
 
 
-def _across_the_gap(vertices, contracted, part, tree, seed, joint, reach):
-    """The middle of the gap between two separate parts where a joint sits at the end of
-    one of them (a mannequin's knee between thigh and shin), or None.
-
-    The marker's part and the nearest other part must both come within ``reach`` (the
-    body's thickness along the viewing line) of the joint without touching, a gap of
-    ``GAP_SHARES`` of ``reach`` between them (a narrower one is a socket the joint turns
-    in, inside one part), and the gap must run along the limb (within
-    acos(``ALONG_CURVE``) of the part's contracted curve there): the joint goes to the
-    middle of the closest pair of their vertices. Parts that touch or pass into each other,
-    or a plate beside the limb (a robot's knee cap), keep the joint where it is.
-    """
-    near = np.asarray(tree.query_ball_point(joint, reach), dtype=np.int64)
-    own = near[part[near] == part[seed]]
-    others = near[part[near] != part[seed]]
-    if len(own) < 3 or not len(others):
-        return None
-    gaps, nearest = cKDTree(vertices[others]).query(vertices[own])
-    closest = int(np.argmin(gaps))
-    if not GAP_SHARES[0] * reach < gaps[closest] < GAP_SHARES[1] * reach:
-        return None
-    a, b = vertices[own[closest]], vertices[others[nearest[closest]]]
-    curve = contracted[own] - contracted[own].mean(axis=0)
-    along = np.linalg.svd(curve, full_matrices=False)[2][0]
-    if abs(along @ (b - a)) < ALONG_CURVE * np.linalg.norm(b - a):
-        return None
-    return (a + b) / 2
-
-
 def _viewing_line(point, normal, axes, rays, reach, outward, *, widest):
     """The line a marker was clicked along: the body's front-back axis, unless the marker
     sits on a flank (see ``FACING_SIDE``) or that line misses the body, then the surface
     normal.
 
-    Returns ``(direction into the body, entry point, length inside)``.
+    Returns ``(direction into the body, entry point, length inside, length inside along
+    the front-back line)``.
     """
     facing = -axes.front if axes.front @ normal > 0 else axes.front
     entry, length = _cross_section(point, facing, rays, reach, outward, widest=widest)
     if abs(axes.left @ normal) < FACING_SIDE and length > 0:
-        return facing, entry, length
+        return facing, entry, length, length
     # along the normal only the stretch the marker is on: the widest one may be another
     # part (the trunk beside a hip)
     side_entry, side_length = _cross_section(point, -normal, rays, reach, outward)
     if length >= SIDE_CHORD * side_length and length > 0:
-        return facing, entry, length
-    return -normal, side_entry, side_length
+        return facing, entry, length, length
+    return -normal, side_entry, side_length, length
 
 
 def _curve_depth(entry, direction, length, contracted, knn_centre):

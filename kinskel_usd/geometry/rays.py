@@ -79,6 +79,30 @@ class RayCaster:
             distances, entering = distances[keep], entering[keep]
         return distances, entering
 
+    def spans(self, origin, direction, *, outward=True):
+        """The stretches of the ray inside the surface, as ``(start, end)`` pairs of ray
+        parameters in ascending order.
+
+        Crossings are counted in and out (``outward``: whether the triangles' normals point
+        out of the body), so that where separate parts interpenetrate (a hip ball inside the
+        thigh and the trunk) their overlap is one stretch; an exit with nothing entered (an
+        open part seen from inside, or the ray starting inside) is ignored.
+        """
+        hits, entering = self.crossings(origin, direction)
+        if not outward:
+            entering = ~entering
+        spans, depth, start = [], 0, None
+        for at, enters in zip(hits, entering):
+            if enters:
+                if depth == 0:
+                    start = at
+                depth += 1
+            elif depth > 0:
+                depth -= 1
+                if depth == 0:
+                    spans.append((float(start), float(at)))
+        return spans
+
     def chord(self, point, direction):
         """Length of the surface's chord through ``point`` along unit ``direction``: from
         the first crossing behind it to the first ahead; None when the line leaves the

@@ -70,19 +70,30 @@ def test_generated_mannequin_and_skirt_get_the_cmu_tree(which):
     parents, error, caught = _rig(*mesh, truth)
     assert parents == CMU_PARENTS
     limbs = [error[n] for n in LIMBS]
-    # measured 2026-12-16: mannequin 0.34 % mean, 1.11 % worst (a shoulder; the toes were
-    # 2.45 % before joints in a gap went to its middle); skirt 0.10 %, 0.35 % (its ankles,
-    # on heel-less feet, were 1.56 % before they went under the shin)
-    worst = {"mannequin": 1.2, "skirt": 1.0}[which]
-    assert np.mean(limbs) <= 0.5 and max(limbs) <= worst, error
+    # measured 2026-12-22: mannequin 0.22 % mean, 0.63 % worst (a toe; a shoulder was
+    # 1.11 % before a segment's root went to the gap at its end); skirt 0.10 %, 0.35 % (its
+    # ankles, on heel-less feet, were 1.56 % before they went under the shin)
+    assert np.mean(limbs) <= 0.5 and max(limbs) <= 1.0, error
     # the generated trunk joints are centred, as kinskel's default spine puts them:
-    # measured 1.09 % worst (the mannequin's neck, in the gap under its head), 0.44 %;
-    # 2.36 % with the spine in the back
-    assert max(error[n] for n in TRUNK) <= 1.2, error
+    # measured 0.94 % worst (the mannequin's neck, in the gap under its head; 1.09 % in
+    # the middle of the section there), 0.44 %; 2.36 % with the spine in the back
+    assert max(error[n] for n in TRUNK) <= 1.0, error
     if which == "mannequin":  # knees, elbows, wrists and toes sit in gaps between segments
         in_gaps = [side + joint for side in ("Left", "Right")
                    for joint in ("Leg", "ForeArm", "Hand", "ToeBase")]
         assert max(error[n] for n in in_gaps) <= 0.7, error
+
+
+@pytest.mark.parametrize("variant", [{"arm_angle": 0.0}, {"cell": 0.01}, {"gap": 0.012}])
+def test_every_joint_of_other_mannequins_within_one_percent(variant):
+    # T-posed (the elbow's end faces look sideways), finer, a narrower gap: measured
+    # 2026-12-22 worst 0.94, 0.91, 0.88 % (the neck); before, the T-pose's elbows were
+    # 3.4 % off and a shoulder of the other two 9.0 and 8.7 %
+    made = make_segmented_mannequin(**variant)
+    truth = {n: made.joints[n] for n in SAMPLE_MARKERS}
+    parents, error, _ = _rig(made.points, made.face_counts, made.face_indices, truth)
+    assert parents == CMU_PARENTS
+    assert max(error.values()) <= 1.0, error
 
 
 def test_segmented_mannequin_parts_are_closed_and_apart():
