@@ -56,6 +56,9 @@ class BodyVolume:
     triangles : (t, 3) int64 ndarray
     up : (3,) float64 ndarray
         Unit up direction: the grid's cell is a fraction of the height along it.
+    offset : float
+        Where the grid starts, in cells: what is found in the solid should not depend on it
+        (tests move it).
 
     Attributes
     ----------
@@ -69,14 +72,14 @@ class BodyVolume:
         Distance from each voxel to the nearest empty one (about the distance to the skin).
     """
 
-    def __init__(self, vertices, triangles, up):
+    def __init__(self, vertices, triangles, up, *, offset=0.0):
         from scipy import ndimage  # here: only proposals need it, and it is slow to import
 
         vertices = np.asarray(vertices, dtype=np.float64)
         self.height = float(np.ptp(vertices @ up))
         extent = np.ptp(vertices, axis=0)
         self.cell = max(self.height / CELLS_PER_HEIGHT, float(np.prod(extent) / MAX_CELLS) ** (1 / 3))
-        origin = vertices.min(axis=0) - 2.5 * self.cell
+        origin = vertices.min(axis=0) - (2.5 + offset) * self.cell
         samples = surface_samples(vertices, triangles, SAMPLE_SPACING * self.cell)
         index = np.floor((samples - origin) / self.cell).astype(np.int64)
         shape = tuple(index.max(axis=0) + 4)

@@ -175,7 +175,7 @@ def _cross_section(point, direction, rays, reach, outward, *, widest=False):
 
 
 def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbours=16,
-                 names=None, trunk_depth=None, full_surface=None):
+                 names=None, trunk_depth=None, full_surface=None, from_front=None):
     """Joint positions inside the body from markers on its surface.
 
     Parameters
@@ -201,6 +201,9 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
     full_surface : ((n, 3) ndarray, (m, 3) ndarray), optional
         The full mesh, when ``vertices`` and ``triangles`` are a simplified proxy of it (same
         frame): each viewing line's ends through the body are then taken on it.
+    from_front : (k,) bool ndarray, optional
+        Markers known to be seen along the front-back line (proposals are marked so),
+        whatever their surface's normal says.
 
     Returns
     -------
@@ -217,6 +220,7 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
     size = float(np.linalg.norm(np.ptp(vertices, axis=0)))
     reach = 2.0 * size
     outward = enclosed_volume(vertices, triangles) >= 0
+    midplane = vertices.mean(axis=0)
     rays = RayCaster(vertices, triangles)
     if full_surface is not None:  # a proxy's surface lies within about an edge of the full one
         within = ON_THE_FULL_SURFACE * float(np.linalg.norm(
@@ -228,8 +232,10 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
         role, thick = roles.roles[j], bool(thick_joints[j])
         normal = normals[seeds[j][:NORMAL_NEIGHBOURS]].sum(axis=0)
         normal = normal / max(np.linalg.norm(normal), 1e-300)
+        if from_front is not None and from_front[j]:
+            normal = axes.front  # a normal facing the front: the front-back line
         direction, entry, length, front_chord = _viewing_line(point, normal, axes, rays, reach,
-                                                              outward, widest=thick)
+                                                              outward, midplane, widest=thick)
         if full_surface is not None and length > 0:
             entry, length = patches.chord(entry, direction, length, within, outward=outward)
         lines.append((entry, direction, length))
@@ -291,10 +297,10 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
     return JointPlacement(positions, tuple(methods), own, axes)
 
 
-def _viewing_line(point, normal, axes, rays, reach, outward, *, widest):
+def _viewing_line(point, normal, axes, rays, reach, outward, midplane, *, widest):
     """The line a marker was clicked along: the body's front-back axis, unless the marker
     sits on a flank (see ``FACING_SIDE``) or that line misses the body, then the surface
-    normal.
+    normal, as far as the body's ``midplane`` (a point on it) when it crosses it.
 
     Returns ``(direction into the body, entry point, length inside, length inside along
     the front-back line)``.
@@ -308,6 +314,12 @@ def _viewing_line(point, normal, axes, rays, reach, outward, *, widest):
     side_entry, side_length = _cross_section(point, -normal, rays, reach, outward)
     if length >= SIDE_CHORD * side_length and length > 0:
         return facing, entry, length, length
+    # a flank of the trunk (a shoulder's or a hip's outside): the joint lies on the
+    # marker's side of the midplane, so the line stops there, not at the other flank
+    inward = float(normal @ axes.left)
+    beyond = float((side_entry - midplane) @ axes.left)
+    if inward * beyond > 0 and side_length > abs(beyond / inward):
+        side_length = abs(beyond / inward)
     return -normal, side_entry, side_length, length
 
 

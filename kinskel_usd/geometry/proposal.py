@@ -7,8 +7,9 @@ From the extremities and medial limb paths (:mod:`~kinskel_usd.geometry.limbs`):
   the thigh's own line (the path itself cuts the corner);
 - **knee**: on the leg between ankle and hip, at the share of the leg that thigh and shin
   have in human proportions (straight legs show no bend to find);
-- **shoulder**: where an arm's path, coming from the hand, first thickens to trunk
-  clearance; **elbow** and **wrist** at their human shares of the hand-to-shoulder length;
+- **shoulder**: just before an arm's path, coming from the hand, first passes over the
+  trunk (the body below it runs down into the torso, not out of the arm); **elbow** and
+  **wrist** at their human shares of the hand-to-shoulder length;
 - **neck**: the head joint (the skull's base) just above the narrowest cross-section
   between the crown and the trunk, the neck joint (its root) just above the shoulders;
 - **pelvis and spine**: between the hips and the neck, on the midline.
@@ -28,6 +29,7 @@ from scipy.spatial import cKDTree
 from ..errors import NotHumanoidError
 from ..roles import CENTRE, LEFT, RIGHT, JointRoles
 from .body_volume import BodyVolume, grid_turn
+from .arms import arm_joints, arm_reach
 from .limbs import find_extremities, limb_path
 from .rays import RayCaster
 
@@ -59,22 +61,12 @@ SHIN_FIT = 0.15
 KNEE_SHARE = 0.49
 #: The ball of the foot's share of the way from the toe tip back to the ankle.
 TOE_SHARE = 0.35
-#: The arm's path reaches the shoulder where its clearance first exceeds this many times
-#: the forearm's, measured between these shares of the body's height from the hand's tip.
-SHOULDER_THICKENING = 1.45
-FOREARM_SPAN = (0.12, 0.22)
-#: The shoulder is on the upper arm's line, drawn from the elbow through the path at this
-#: share (the path itself bends down into the trunk before the shoulder joint).
-UPPER_ARM_LINE = 0.85
 #: Reaches of the two arms closer than this share are one reach, the longer (a rest pose
 #: is near symmetric).
 SYMMETRIC_REACH = 0.3
 #: An arm whose path joins the trunk more than this share of the height below the neck
 #: joint is held against the body.
 AGAINST_THE_BODY = 0.15
-#: Elbow and wrist shares of the way from the hand's tip to the shoulder (measured on the
-#: MakeHuman base, Cesium Man, Quaternius and the generated body: 0.57-0.63, 0.24-0.29).
-ELBOW_SHARE, WRIST_SHARE = 0.60, 0.27
 #: The head and neck lie within this span of the path from the crown (shares of the
 #: height), above where the body's width doubles (the shoulders). The head joint sits at
 #: HEAD_SHARE of the narrowest section's distance from the crown, the neck joint at
@@ -117,7 +109,7 @@ class ProposedJoints:
     left: np.ndarray
 
 
-def propose_joints(vertices, triangles, up, *, front=None, known=None):
+def propose_joints(vertices, triangles, up, *, front=None, known=None, grid_offset=0.0):
     """Propose the 19 joints of :data:`PROPOSED` inside a standing humanoid.
 
     Parameters
@@ -130,6 +122,9 @@ def propose_joints(vertices, triangles, up, *, front=None, known=None):
     known : dict of int to (3,) ndarray, optional
         Positions the caller knows, by index into :data:`PROPOSED`; they are kept and the
         other joints are proposed around them.
+    grid_offset : float
+        Where the voxel grid starts, in cells (see
+        :class:`~kinskel_usd.geometry.body_volume.BodyVolume`).
 
     Returns
     -------
@@ -148,14 +143,15 @@ def propose_joints(vertices, triangles, up, *, front=None, known=None):
     turn = grid_turn(vertices, up)
     known = {int(k): turn @ np.asarray(v, dtype=np.float64) for k, v in (known or {}).items()}
     found = _propose(np.asarray(vertices, dtype=np.float64) @ turn.T, triangles, up,
-                     None if front is None else turn @ np.asarray(front, dtype=np.float64), known)
+                     None if front is None else turn @ np.asarray(front, dtype=np.float64), known,
+                     grid_offset)
     return replace(found, positions=found.positions @ turn, front=turn.T @ found.front,
                    left=turn.T @ found.left)
 
 
-def _propose(vertices, triangles, up, front, known):
+def _propose(vertices, triangles, up, front, known, grid_offset):
     """:func:`propose_joints` on a body laid along the voxel grid."""
-    volume = BodyVolume(vertices, triangles, up)
+    volume = BodyVolume(vertices, triangles, up, offset=grid_offset)
     sides = _known_sides(known)
     ends = find_extremities(volume, up, front=front, sides=sides)
     _, medial = volume.distances(ends.centre, medial=True)
@@ -190,14 +186,15 @@ def _propose(vertices, triangles, up, front, known):
         put("toe", side, leg.at(TOE_SHARE * leg.arc[ankle_i]))
         put("shin", side, leg.at(leg.arc[leg.nearest(ankle + KNEE_SHARE * (hip - ankle))]))
     arms = {side: limb_path(volume, medial, ends.hands[side]) for side in (LEFT, RIGHT)}
-    reaches = {side: _reach(arms[side], height, known.get(slot[("upper_arm", side)]))
+    rays = RayCaster(vertices, triangles)
+    reaches = {side: arm_reach(arms[side], height, rays, up, known.get(slot[("upper_arm", side)]))
                for side in (LEFT, RIGHT)}
     for side in (LEFT, RIGHT):
         reach, quality = reaches[side]
         twin = reaches[-side][0]
         if abs(twin - reach) < SYMMETRIC_REACH * max(twin, reach) and slot[("upper_arm", side)] not in known:
             reach = max(reach, twin)  # an armpit closed on one side only shortens that arm
-        shoulder, elbow, wrist = _arm(arms[side], reach, known.get(slot[("upper_arm", side)]))
+        shoulder, elbow, wrist = arm_joints(arms[side], reach, known.get(slot[("upper_arm", side)]))
         if arms[side].at(reach) @ up < neck @ up - AGAINST_THE_BODY * height:
             quality = 0.2  # the arm joins the trunk low: held against the body, not found
         put("upper_arm", side, shoulder, quality)
@@ -305,29 +302,6 @@ def _at_rise(leg, up, start, rise):
     heights = (leg.points[start:] - leg.points[start]) @ up
     k = int(np.argmax(heights >= rise)) if (heights >= rise).any() else len(heights) - 1
     return leg.points[start + k]
-
-
-def _reach(arm, height, shoulder=None):
-    """``(arc length, quality)`` from the hand's tip to the shoulder: where the arm's path
-    first thickens to trunk clearance (or nearest a given shoulder)."""
-    if shoulder is not None:
-        return float(arm.arc[arm.nearest(shoulder)]), 1.0
-    span = (arm.arc >= FOREARM_SPAN[0] * height) & (arm.arc <= FOREARM_SPAN[1] * height)
-    forearm = float(np.median(arm.clearance[span] if span.any() else arm.clearance))
-    thick = (arm.arc > FOREARM_SPAN[1] * height) & (arm.clearance >= SHOULDER_THICKENING * forearm)
-    return (float(arm.arc[int(np.argmax(thick))]), 1.0) if thick.any() else (float(arm.arc[-1]), 0.3)
-
-
-def _arm(arm, reach, shoulder=None):
-    """``(shoulder, elbow, wrist)`` on an arm's path: the elbow and wrist at their human
-    shares of the reach, the shoulder on the upper arm's line from the elbow (the path bends
-    down into the trunk before the joint)."""
-    elbow = arm.at(ELBOW_SHARE * reach)
-    along = arm.at(UPPER_ARM_LINE * reach) - elbow
-    along /= max(np.linalg.norm(along), 1e-12)
-    if shoulder is None:
-        shoulder = elbow + along * (1.0 - ELBOW_SHARE) * reach
-    return shoulder, elbow, arm.at(WRIST_SHARE * reach)
 
 
 def _check_standing(ankle, neck, hip_level, ends, height):

@@ -47,7 +47,7 @@ from ..geometry.skeleton_graph import (cluster_links, connect_components, joint_
                                        joint_tree, root_joint)
 from ..geometry.skinning import carried_weights, parts_follow_one_bone, rigid_weights
 from ..geometry.surface import is_closed, prepare_surface
-from ..model import Markers, PolygonMesh, RigReport, Skeleton, SkinWeights
+from ..model import AUTO, Markers, PolygonMesh, RigReport, Skeleton, SkinWeights
 from ..options import RigOptions
 from ..skeleton_tree import reindexed, topological_order
 from .proposal import complete_markers, marker_roles
@@ -175,7 +175,8 @@ def place(full, surface, contracted, markers, roles, up, *, options):
                         surface.to_normalised(markers.positions), roles,
                         up=np.asarray(up, dtype=np.float64), neighbours=options.neighbours,
                         names=markers.names, trunk_depth=TRUNK_DEPTHS[options.spine],
-                        full_surface=(full.vertices, full.triangles) if surface.carried else None)
+                        full_surface=(full.vertices, full.triangles) if surface.carried else None,
+                        from_front=np.array([source == AUTO for source in markers.sources]))
 
 
 def tree(mesh, surface, contracted, placement, markers, roles, *, options):

@@ -139,3 +139,29 @@ def test_a_foot_has_a_heel_when_its_sole_reaches_behind_the_ankle():
         points, _ = surface_nets(capsule_union(axes, capsules, 0.01),
                                  np.array([axis[0] for axis in axes]), 0.01)
         assert has_heel(points, np.array([0.0, 0.08, 0.0]), up, front) == heeled
+
+
+def _trunk_flank():
+    """A trunk (an elliptic cylinder 4 wide, 1.6 deep, along +Y) and a marker on its left
+    flank whose normal is within 15 degrees of the left-right axis."""
+    points, triangles = capped_cylinder(radius=1.0, length=6.0, rings=40, segments=96)
+    points = points * [2.0, 1.0, 0.8]
+    marker = np.array([1.99, 3.0, 0.8 * np.sqrt(1 - (1.99 / 2) ** 2)])
+    return points, triangles, contract(points, triangles).vertices, marker
+
+
+def test_a_shoulder_clicked_on_the_trunks_flank_stays_on_its_side_of_the_midplane():
+    points, triangles, contracted, marker = _trunk_flank()
+    placed = place_joints(points, triangles, contracted, marker[None], joint_roles(["LeftArm"]),
+                          up=UP)
+    # along the flank's normal, as far as the midplane (x = 0) and not across the whole
+    # trunk: the middle of that stretch (measured x = 0.99; across the trunk, 0.45)
+    assert 0.8 < placed.positions[0][0] < 1.2
+
+
+def test_a_proposed_marker_is_seen_from_the_front_whatever_its_normal():
+    points, triangles, contracted, marker = _trunk_flank()
+    placed = place_joints(points, triangles, contracted, marker[None], joint_roles(["LeftArm"]),
+                          up=UP, from_front=np.array([True]))
+    # the front-back line through the marker: the middle of that chord
+    np.testing.assert_allclose(placed.positions[0], [1.99, 3.0, 0.0], atol=0.02)

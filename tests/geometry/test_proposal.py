@@ -134,3 +134,28 @@ def test_sides_are_the_characters_own(humanoid):
         elif side == RIGHT:
             assert proposal.positions[k][0] < 0, role
 
+
+
+def test_an_arm_passes_over_the_trunk_where_the_trunk_is_below_it():
+    # a T: a trunk of radius 2 (x from -2 to 2) up to y = 10, an arm along x at y = 8 out
+    # to x = 10; the arm's path from its tip inwards is over the trunk from x = 2 on
+    from kinskel_usd.geometry.arms import over_the_trunk
+    from kinskel_usd.geometry.limbs import LimbPath
+    from kinskel_usd.geometry.rays import RayCaster
+    from shapes import capped_cylinder
+
+    trunk, trunk_triangles = capped_cylinder(2.0, 10.0, rings=30, segments=48)
+    arm, arm_triangles = capped_cylinder(0.5, 9.0, rings=30, segments=16)
+    arm = arm[:, [1, 0, 2]] + [1.0, 8.0, 0.0]  # along +x from x = 1 to 10
+    arm_triangles = arm_triangles[:, [0, 2, 1]] + len(trunk)  # swapping axes flips them
+    rays = RayCaster(np.vstack([trunk, arm]), np.vstack([trunk_triangles, arm_triangles]))
+    x = np.linspace(9.8, 0.0, 50)
+    points = np.column_stack([x, np.full_like(x, 8.0), np.zeros_like(x)])
+    path = LimbPath(points, 9.8 - x, np.tile([-1.0, 0, 0], (50, 1)), np.full(50, 0.5))
+    reach = over_the_trunk(path, rays, np.array([0.0, 1.0, 0.0]), 10.0, start=1.0)
+    step = 9.8 / 49
+    assert abs(reach - (9.8 - 2.0)) <= step / 16 + 1e-9
+    # a path that stops short of the trunk (an arm hanging free of it) never passes over it
+    short = LimbPath(points[:35], path.arc[:35], path.tangents[:35], path.clearance[:35])
+    assert x[34] > 2.0
+    assert over_the_trunk(short, rays, np.array([0.0, 1.0, 0.0]), 10.0, start=1.0) is None

@@ -23,10 +23,10 @@ from realdata import BODIES, CMU_PARENTS, LIMBS, SPINE, TRUNK, body, character
 NONE = Markers((), np.zeros((0, 3)))
 #: body -> (limbs mean, limbs worst, trunk mean) measured, % of height
 MEASURED = {
-    "mh_base_neutral": (1.24, 2.17, 1.32), "mh_male_young_average": (1.39, 2.22, 1.92),
-    "mh_female_young_average": (0.82, 2.34, 1.43), "mh_female_young_athletic": (0.85, 1.84, 1.36),
-    "cesium_man": (1.61, 2.96, 2.38), "rigged_figure": (2.48, 4.02, 3.54),
-    "quaternius_male": (1.32, 2.15, 2.56), "generated": (1.17, 1.81, 1.39),
+    "mh_base_neutral": (1.20, 1.98, 1.32), "mh_male_young_average": (1.48, 2.63, 1.92),
+    "mh_female_young_average": (0.80, 2.34, 1.43), "mh_female_young_athletic": (0.79, 1.65, 1.36),
+    "cesium_man": (1.90, 2.96, 2.38), "rigged_figure": (2.60, 3.65, 3.54),
+    "quaternius_male": (1.36, 2.10, 2.56), "generated": (1.04, 1.81, 1.39),
 }
 
 
@@ -98,7 +98,7 @@ def test_any_facing_and_a_z_up_stage_give_the_same_rig(name, facing, z_up):
     mean, worst, trunk = _figures(error)
     limit_mean, limit_worst, limit_trunk = MEASURED[name]
     # the voxels are axis-aligned, so turning the body changes them: measured, the
-    # MakeHuman male's worst is 2.22 % facing +Z, its hip 3.29 % facing -Z
+    # MakeHuman base's worst is 1.98 % facing +Z, its shoulder 2.98 % facing -Z
     assert mean <= limit_mean + 0.5 and worst <= limit_worst + 1.4 and trunk <= limit_trunk + 0.8
 
 
@@ -156,3 +156,23 @@ def test_a_body_turned_any_angle_about_up_gets_the_same_proposals(name):
         means.append(_figures(error)[0])
     assert max(means) - min(means) <= 0.3, means
 
+
+
+@pytest.mark.parametrize("name", ["mh_male_young_average", "quaternius_male"])
+def test_proposals_do_not_hang_on_where_the_voxel_grid_lies(name):
+    # the proposed joints themselves, the grid started a quarter, a half and three quarters
+    # of a cell further out. Measured 2026-12-22, limbs mean / worst: the male 1.73-2.02 /
+    # 2.8-3.2 %, Quaternius 1.45-2.11 / 2.3-3.9 %; before the shoulder was found on the
+    # surface, 1.69-2.56 / 2.7-5.0 % and 1.44-4.07 / 2.3-9.6 % (an arm's clearance on the
+    # voxels moved in whole steps)
+    from kinskel_usd.geometry.proposal import propose_joints
+
+    mesh, truth = _subject(name)
+    triangles = mesh.face_indices.reshape(-1, 3)
+    height = np.ptp(mesh.points[:, 1])
+    for offset in (0.0, 0.25, 0.5, 0.75):
+        found = propose_joints(mesh.points, triangles, np.array([0.0, 1.0, 0.0]),
+                               grid_offset=offset)
+        limbs = [100 * np.linalg.norm(found.positions[k] - truth[n]) / height
+                 for k, n in enumerate(PROPOSED_NAMES) if n in LIMBS]
+        assert np.mean(limbs) <= 2.2 and max(limbs) <= 4.0, (offset, np.round(limbs, 2))
