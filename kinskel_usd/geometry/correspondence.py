@@ -26,8 +26,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..roles import LEFT, RIGHT
-from .part_joints import across_the_gap, along_the_bone, segment_roots
 from .feet import ankle_under_the_shin, ball_of_the_foot, has_heel, one_side_pairs
+from .part_joints import across_the_gap, along_the_bone, segment_roots
 from .rays import RayCaster, SurfacePatches
 from .surface import enclosed_volume, mesh_parts, vertex_normals
 

@@ -22,8 +22,9 @@ from .rays import RayCaster
 
 #: Two parts a gap of between these shares of the body's thickness apart at a joint are
 #: the two sides of a gap the joint sits in (see :func:`across_the_gap`). Measured: the
-#: generated mannequin's 2 cm gaps are 0.35-0.64 of its limbs' thickness; RobotExpressive's
-#: forearm plates, whose elbow lies inside the forearm part, 0.09 apart.
+#: generated mannequin's 2 cm gaps are 0.35-0.64 of its limbs' thickness seen from the
+#: front, its 3 cm gaps up to 0.7; RobotExpressive's forearm plates, whose elbow lies
+#: inside the forearm part, 0.09 apart.
 GAP_SHARES = (0.2, 1.0)
 #: A gap runs along the limb when it is within acos(0.9) = 26 degrees of the part's
 #: contracted curve there.
