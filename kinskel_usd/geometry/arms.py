@@ -35,7 +35,8 @@ ELBOW_SHARE, WRIST_SHARE = 0.60, 0.27
 
 def over_the_trunk(arm, rays, up, height, start):
     """Arc length along an arm's path (from the hand) where it first passes over the
-    trunk, beyond ``start``; None if it never does (an arm hanging beside the body).
+    trunk, beyond ``start``; None if it never does, or does from ``start`` on (an arm
+    hanging down beside or in front of the body: below it the body runs down the arm).
 
     Over the trunk, the body below the path runs down ``TRUNK_BELOW`` of the height or
     more; over the arm, it ends within the arm's thickness. Taken on the surface (``rays``:
@@ -51,10 +52,8 @@ def over_the_trunk(arm, rays, up, height, start):
 
     candidates = np.flatnonzero(arm.arc > start)
     found = next((k for k in candidates if below(arm.points[k]) >= TRUNK_BELOW * height), None)
-    if found is None:
-        return None
-    if found == 0 or found - 1 not in candidates:
-        return float(arm.arc[found])
+    if found is None or found == candidates[0]:
+        return None  # never over the trunk, or from the start: the arm hangs down its side
     low, high = float(arm.arc[found - 1]), float(arm.arc[found])
     for _ in range(ARMPIT_HALVINGS):
         middle = 0.5 * (low + high)
