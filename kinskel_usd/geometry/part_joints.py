@@ -1,11 +1,12 @@
 """Joints between separate parts: a mannequin's or a robot's segments, a shoe on a foot.
 
 Where a body is made of separate closed parts, a joint sits between the facing ends of the
-two parts it links: in the gap between them, or in their overlap where they pass into each
-other. The contracted curve of one part stops short of that place (a part's curve ends
-about its radius inside its rounded end), and the middle of a cross-section there is the
-middle of whichever part the viewing line grazes, so both limb rules of
-:mod:`kinskel_usd.geometry.correspondence` miss it by about a gap's width.
+two parts it links, in the gap between them. The contracted curve of one part stops short
+of that place (a part's curve ends about its radius inside its rounded end), and the
+middle of a cross-section there is the middle of whichever part the viewing line grazes,
+so both limb rules of :mod:`kinskel_usd.geometry.correspondence` miss it by about a gap's
+width. Where the two parts pass into each other instead (a socket: a hip ball in the
+pelvis, a robot's plates), the joint is inside them and those rules keep it.
 
 - :func:`across_the_gap`: a limb joint at the end of its marker's part (an elbow, a knee):
   the middle of the closest pair of vertices of that part and the next one.
@@ -33,7 +34,7 @@ ALONG_THE_LIMB = 0.9
 #: whose segment :func:`along_the_bone` follows.
 SEGMENT_BONES = {"neck": "head", "clavicle": "upper_arm", "upper_arm": "forearm",
                  "thigh": "shin"}
-#: :func:`along_the_bone` takes a gap or an overlap up to this share of the bone's length.
+#: :func:`along_the_bone` takes a gap up to this share of the bone's length.
 LONGEST_GAP = 0.35
 
 
@@ -141,6 +142,7 @@ def along_the_bone(vertices, triangles, contracted, part, marker, child, *, outw
 
 
 def _inside(rays, point, direction, outward):
-    """Whether ``point`` lies inside the surface of ``rays``."""
+    """Whether ``point`` lies inside the surface of ``rays``: a ray from far behind it
+    (its parameter 1 at ``point``) enters and has not left there."""
     back = np.asarray(direction) * 1e3
     return any(a < 1.0 < b for a, b in rays.spans(point - back, back, outward=outward))
