@@ -64,14 +64,15 @@ def over_the_trunk(arm, rays, up, height, start):
     return high
 
 
-def arm_reach(arm, height, rays, up, shoulder=None):
-    """``(arc length, quality)`` from the hand's tip to the shoulder: just before the arm's path
-    first passes over the trunk, else where it first thickens to trunk clearance (or
-    nearest a given shoulder)."""
+def arm_reach(arm, height, rays, up, shoulder=None, *, lowest=-np.inf):
+    """``(arc length, quality)`` from the hand's tip to the shoulder: just before the arm's
+    path first passes over the trunk, else where it first thickens to trunk clearance (or
+    nearest a given shoulder). A place over the trunk lower than ``lowest`` (along ``up``)
+    is not an armpit: the arm is held against the body there."""
     if shoulder is not None:
         return float(arm.arc[arm.nearest(shoulder)]), 1.0
     armpit = over_the_trunk(arm, rays, up, height, FOREARM_SPAN[1] * height)
-    if armpit is not None:
+    if armpit is not None and arm.at(armpit) @ up >= lowest:
         return armpit - SHOULDER_BEFORE_ARMPIT * height, 1.0
     span = (arm.arc >= FOREARM_SPAN[0] * height) & (arm.arc <= FOREARM_SPAN[1] * height)
     forearm = float(np.median(arm.clearance[span] if span.any() else arm.clearance))

@@ -187,15 +187,16 @@ def _propose(vertices, triangles, up, front, known, grid_offset):
         put("shin", side, leg.at(leg.arc[leg.nearest(ankle + KNEE_SHARE * (hip - ankle))]))
     arms = {side: limb_path(volume, medial, ends.hands[side]) for side in (LEFT, RIGHT)}
     rays = RayCaster(vertices, triangles)
-    reaches = {side: arm_reach(arms[side], height, rays, up, known.get(slot[("upper_arm", side)]))
-               for side in (LEFT, RIGHT)}
+    low = neck @ up - AGAINST_THE_BODY * height
+    reaches = {side: arm_reach(arms[side], height, rays, up, known.get(slot[("upper_arm", side)]),
+                               lowest=low) for side in (LEFT, RIGHT)}
     for side in (LEFT, RIGHT):
         reach, quality = reaches[side]
         twin = reaches[-side][0]
         if abs(twin - reach) < SYMMETRIC_REACH * max(twin, reach) and slot[("upper_arm", side)] not in known:
             reach = max(reach, twin)  # an armpit closed on one side only shortens that arm
         shoulder, elbow, wrist = arm_joints(arms[side], reach, known.get(slot[("upper_arm", side)]))
-        if arms[side].at(reach) @ up < neck @ up - AGAINST_THE_BODY * height:
+        if arms[side].at(reach) @ up < low:
             quality = 0.2  # the arm joins the trunk low: held against the body, not found
         put("upper_arm", side, shoulder, quality)
         put("forearm", side, elbow, quality)
