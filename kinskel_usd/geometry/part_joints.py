@@ -34,8 +34,11 @@ ALONG_THE_LIMB = 0.9
 #: whose segment :func:`along_the_bone` follows.
 SEGMENT_BONES = {"neck": "head", "clavicle": "upper_arm", "upper_arm": "forearm",
                  "thigh": "shin"}
-#: :func:`along_the_bone` takes a gap up to this share of the bone's length.
+#: :func:`along_the_bone` takes a gap up to this share of the bone's length, and a segment
+#: whose contracted curve runs at most LONGEST_SEGMENT bones along it (the mannequin's head
+#: 2.1 times its neck-to-head bone; a whole body 3.5-20 times any of its bones).
 LONGEST_GAP = 0.35
+LONGEST_SEGMENT = 3.0
 
 
 def segment_roots(roles):
@@ -90,7 +93,8 @@ def along_the_bone(vertices, triangles, contracted, part, marker, child, *, outw
     The bone runs from the ``marker`` clicked for the joint to the child. Its segment is the
     part whose contracted vertices pass nearest the bone's middle, which must lie inside it
     (not a plate beside the limb), and which must not be the biggest part (the trunk, or
-    the whole of a one-piece body). The segment's axis is the principal line of the
+    the whole of a one-piece body) nor run along the bone for more than
+    ``LONGEST_SEGMENT`` bones (a one-piece body inside bigger clothes). The segment's axis is the principal line of the
     contracted vertices of its half nearer the joint. Followed towards the joint, the axis
     leaves the segment at its near end; the joint lies beyond that end by half the
     clearance between it and the nearest other part (the middle of the gap between the two
@@ -111,6 +115,8 @@ def along_the_bone(vertices, triangles, contracted, part, marker, child, *, outw
         return None
     mine = part == segment
     curve = contracted[mine]
+    if np.ptp(curve @ (bone / length)) > LONGEST_SEGMENT * length:
+        return None  # a whole body (clothes around it can be bigger parts), not a segment
     for _ in range(2):  # the whole segment's axis, then that of its half nearer the joint
         centre = curve.mean(axis=0)
         axis = np.linalg.svd(curve - centre, full_matrices=False)[2][0]

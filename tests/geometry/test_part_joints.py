@@ -47,6 +47,12 @@ def test_no_segment_root_on_the_biggest_part_or_on_a_plate_beside_the_bone():
                                                    (0.5, 10.5, 11.5, 0.0, 4, 8))
     marker, child = np.array([0.0, 10.3, 1.0]), np.array([0.0, 0.5, 0.0])
     assert along_the_bone(vertices, triangles, contracted, part, marker, child) is None
+    # ... or a whole body under a bigger part (a hat, clothes): its end is not the joint's
+    vertices, triangles, contracted, part = _parts((1.0, -30.0, 10.0, 0.0, 160, 24),
+                                                   (3.0, 10.5, 12.5, 0.0, 100, 96))
+    assert (part == 1).sum() > (part == 0).sum()
+    near_the_end = np.array([0.0, 9.0, 1.0]), np.array([0.0, 4.0, 0.0])
+    assert along_the_bone(vertices, triangles, contracted, part, *near_the_end) is None
     # a plate beside the bone passes nearer its middle than the trunk does
     vertices, triangles, contracted, part = _parts((0.3, 2.0, 9.0, 3.0, 20, 12), TRUNK)
     assert along_the_bone(vertices, triangles, contracted, part, marker, child) is None
