@@ -44,6 +44,14 @@ UPRIGHT, TURNED_IN = 0.85, 0.75
 #: The hips lie this share of the height below the point where the legs' paths meet
 #: (the pelvis); legs shorter than this share of the height do not stand.
 HIP_DROP = 0.03
+#: The hips are also HIP_ABOVE_CROTCH of the height above the crotch (measured 0.041-0.054
+#: on the MakeHuman, Quaternius and generated rigs; the glTF samples' rig puts them 0.013-
+#: 0.019 below it). Where that agrees with the legs' paths to within CROTCH_AGREES (not a
+#: skirt's hem, not legs that touch), the hips are the mean of the two: the paths meet where
+#: the grid happens to put them, a voxel either way (the MakeHuman male's limbs 1.34-1.63 %
+#: over five facings -> 1.30-1.43 %; Quaternius 1.36-1.97 % over four grid offsets ->
+#: 1.35-1.64 %; Cesium Man, whose hips are below its crotch, 1.88-1.95 -> 2.08-2.16 %).
+HIP_ABOVE_CROTCH, CROTCH_AGREES = 0.045, 0.04
 #: Ankles farther than this share of the height in front of (or behind) the neck do not
 #: stand under the body.
 SITTING = 0.2
@@ -173,7 +181,13 @@ def _propose(vertices, triangles, up, front, known, grid_offset):
     neck = put("neck", CENTRE, crown.at(neck_s), quality)
     legs = {side: limb_path(volume, medial, ends.feet[side]) for side in (LEFT, RIGHT)}
     ankles = {side: _ankle(legs[side], up, height) for side in (LEFT, RIGHT)}
+    rays = RayCaster(vertices, triangles)
     hip_level = _hip_level(legs, ankles, up, height, volume.cell)
+    crotch = _crotch(vertices, rays, ankles, up, height)
+    if crotch is not None:
+        above = crotch + HIP_ABOVE_CROTCH * height
+        if abs(above - hip_level) < CROTCH_AGREES * height:
+            hip_level = 0.5 * (hip_level + above)
     thighs = [known[slot[("thigh", side)]] @ up for side in (LEFT, RIGHT) if slot[("thigh", side)] in known]
     hip_level = float(np.mean(thighs)) if thighs else hip_level
     for side in (LEFT, RIGHT):
@@ -186,7 +200,6 @@ def _propose(vertices, triangles, up, front, known, grid_offset):
         put("toe", side, leg.at(TOE_SHARE * leg.arc[ankle_i]))
         put("shin", side, leg.at(leg.arc[leg.nearest(ankle + KNEE_SHARE * (hip - ankle))]))
     arms = {side: limb_path(volume, medial, ends.hands[side]) for side in (LEFT, RIGHT)}
-    rays = RayCaster(vertices, triangles)
     low = neck @ up - AGAINST_THE_BODY * height
     reaches = {side: arm_reach(arms[side], height, rays, up, known.get(slot[("upper_arm", side)]),
                                lowest=low) for side in (LEFT, RIGHT)}
@@ -281,6 +294,15 @@ def _hip_level(legs, ankles, up, height, cell):
     if turns and min(turns) < level - SEPARATE_THIGHS * height:
         return min(turns)  # thighs that rise apart well above where they turn in
     return level
+
+
+def _crotch(vertices, rays, ankles, up, height):
+    """How high the crotch is: the first surface a ray meets going up from the floor
+    between the two ankles (None when it meets none)."""
+    between = 0.5 * (ankles[LEFT][1] + ankles[RIGHT][1])
+    start = between - (between @ up - (vertices @ up).min() + 0.05 * height) * up
+    hits, _ = rays.crossings(start, up)
+    return float(start @ up + hits[0]) if len(hits) else None
 
 
 def _hip(leg, up, ankle_i, hip_level):

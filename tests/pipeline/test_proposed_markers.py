@@ -23,10 +23,10 @@ from realdata import BODIES, CMU_PARENTS, LIMBS, SPINE, TRUNK, body, character
 NONE = Markers((), np.zeros((0, 3)))
 #: body -> (limbs mean, limbs worst, trunk mean) measured, % of height
 MEASURED = {
-    "mh_base_neutral": (1.20, 1.98, 1.32), "mh_male_young_average": (1.48, 2.63, 1.92),
-    "mh_female_young_average": (0.80, 2.34, 1.43), "mh_female_young_athletic": (0.79, 1.65, 1.36),
-    "cesium_man": (1.90, 2.96, 2.38), "rigged_figure": (2.60, 3.65, 3.54),
-    "quaternius_male": (1.36, 2.10, 2.56), "generated": (1.04, 1.81, 1.39),
+    "mh_base_neutral": (1.17, 1.98, 1.22), "mh_male_young_average": (1.35, 2.63, 1.86),
+    "mh_female_young_average": (0.81, 2.34, 1.43), "mh_female_young_athletic": (0.79, 1.65, 1.36),
+    "cesium_man": (2.10, 4.38, 2.51), "rigged_figure": (2.60, 3.65, 3.54),
+    "quaternius_male": (1.35, 2.10, 2.82), "generated": (1.02, 1.67, 1.39),
 }
 
 
@@ -176,3 +176,14 @@ def test_proposals_do_not_hang_on_where_the_voxel_grid_lies(name):
         limbs = [100 * np.linalg.norm(found.positions[k] - truth[n]) / height
                  for k, n in enumerate(PROPOSED_NAMES) if n in LIMBS]
         assert np.mean(limbs) <= 2.2 and max(limbs) <= 4.0, (offset, np.round(limbs, 2))
+
+
+@pytest.mark.parametrize("facing, z_up", [(0, False), (180, False), (270, False), (90, True)])
+def test_the_makehuman_male_within_the_goal_facing_any_way(facing, z_up):
+    # measured 2026-12-22: limbs 1.30-1.43 % over the five facings; 1.63 % facing -Z before
+    # the hips were checked against the crotch (its hips 2.4 % low)
+    mesh, truth = _subject("mh_male_young_average")
+    _, error, parents, _ = _rig(mesh, truth, _turn(facing, z_up))
+    assert parents == {n: CMU_PARENTS[n] for n in PROPOSED_NAMES}
+    mean, worst, trunk = _figures(error)
+    assert mean <= 1.5 and worst <= 4.0 and trunk <= 3.0, {n: round(e, 2) for n, e in error.items()}
