@@ -180,8 +180,9 @@ def test_proposals_do_not_hang_on_where_the_voxel_grid_lies(name):
 
 @pytest.mark.parametrize("facing, z_up", [(0, False), (180, False), (270, False), (90, True)])
 def test_the_makehuman_male_within_the_goal_facing_any_way(facing, z_up):
-    # measured 2026-12-22: limbs 1.30-1.43 % over the five facings; 1.63 % facing -Z before
-    # the hips were checked against the crotch (its hips 2.4 % low)
+    # measured 2026-12-22: limbs 1.30-1.43 % over the five facings; facing -Z it was 1.55 %
+    # at the start of the day and 1.63 % before the hips were checked against the crotch
+    # (its hips 2.4 % low)
     mesh, truth = _subject("mh_male_young_average")
     _, error, parents, _ = _rig(mesh, truth, _turn(facing, z_up))
     assert parents == {n: CMU_PARENTS[n] for n in PROPOSED_NAMES}
