@@ -227,4 +227,3 @@ def limb_path(volume, predecessors, tip):
     tangents = np.gradient(points, axis=0) if len(points) > 1 else np.zeros_like(points)
     tangents /= np.maximum(np.linalg.norm(tangents, axis=1), 1e-12)[:, None]
     return LimbPath(points, arc, tangents, volume.clearance[path])
-

@@ -94,8 +94,8 @@ def along_the_bone(vertices, triangles, contracted, part, marker, child, *, outw
     part whose contracted vertices pass nearest the bone's middle, which must lie inside it
     (not a plate beside the limb), and which must not be the biggest part (the trunk, or
     the whole of a one-piece body) nor run along the bone for more than
-    ``LONGEST_SEGMENT`` bones (a one-piece body inside bigger clothes). The segment's axis is the principal line of the
-    contracted vertices of its half nearer the joint. Followed towards the joint, the axis
+    ``LONGEST_SEGMENT`` bones (a one-piece body inside bigger clothes). The segment's axis
+    is the principal line of the contracted vertices of its half nearer the joint. Followed towards the joint, the axis
     leaves the segment at its near end; the joint lies beyond that end by half the
     clearance between it and the nearest other part (the middle of the gap between the two
     ends). None when that end passes into another part (a socket: the joint sits inside),
@@ -132,13 +132,12 @@ def along_the_bone(vertices, triangles, contracted, part, marker, child, *, outw
         return None  # a plate beside the limb, not the limb's own segment
     leaves = spans[-1][1]
     end = origin + axis * leaves  # the segment's near end on the axis
-    others = np.flatnonzero(~mine)
     beside = RayCaster(vertices, triangles[by_triangle != segment]).spans(origin, axis,
                                                                            outward=outward)
     if any(a < leaves < b for a, b in beside):
         return None  # the end passes into another part: a socket, not a gap
-    clearance = float(np.sqrt(np.einsum("ij,ij->i", vertices[others] - end,
-                                        vertices[others] - end).min()))
+    to_others = vertices[~mine] - end
+    clearance = float(np.sqrt(np.einsum("ij,ij->i", to_others, to_others).min()))
     if clearance > LONGEST_GAP * length:
         return None
     place = end + axis * (clearance / 2)
