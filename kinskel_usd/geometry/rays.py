@@ -3,15 +3,29 @@
 Own code rather than trimesh's ray queries: those need the optional ``rtree`` package (or
 Embree) for their triangle tree, which is not a dependency; this caster tests only the
 triangles whose bounding sphere the line passes (1.2 ms a ray on the 13k-vertex MakeHuman
-body, 2026-12-16) and merges the hits a shared edge or vertex gives twice.
+body, 2026-12-16) and merges the hits a shared edge or vertex gives twice: into one
+crossing where the triangles there face the same way, into none where they face opposite
+ways (the ray grazes a fold's edge, as it does on a noisy scan).
 """
 from __future__ import annotations
 
 import numpy as np
 
-#: Crossings closer than this (in the ray's units) are one crossing: a ray through a shared
+#: Crossings closer than this (in the ray's units) are one place: a ray through a shared
 #: edge or vertex meets every triangle there at the same distance.
 SAME_CROSSING = 1e-9
+
+
+def _merged(distances, entering):
+    """Sorted crossings with those at one place merged: as many entries as exits there
+    cancel out (a ray touching a silhouette edge or vertex of a fold goes neither in nor
+    out; counted as an exit then an entry, it had closed a stretch inside and opened one
+    that never closed), otherwise one crossing of the way most of them go."""
+    place = np.concatenate([[0], np.cumsum(np.diff(distances) >= SAME_CROSSING)])
+    net = np.bincount(place, np.where(entering, 1.0, -1.0))
+    first = np.concatenate([[0], np.flatnonzero(np.diff(place)) + 1])
+    kept = net != 0
+    return distances[first[kept]], net[kept] > 0
 
 
 class RayCaster:
@@ -74,9 +88,7 @@ class RayCaster:
         order = np.argsort(t[hit])
         distances, entering = t[hit][order], det[hit][order] > 0
         if len(distances) > 1:
-            keep = np.ones(len(distances), dtype=bool)
-            keep[1:] = ~((np.diff(distances) < SAME_CROSSING) & (entering[1:] == entering[:-1]))
-            distances, entering = distances[keep], entering[keep]
+            distances, entering = _merged(distances, entering)
         return distances, entering
 
     def spans(self, origin, direction, *, outward=True):

@@ -26,6 +26,21 @@ def test_a_ray_along_a_shared_edge_counts_each_crossing_once():
     assert np.allclose(distances, [4.0, 6.0]) and entering.tolist() == [True, False]
 
 
+def test_a_ray_grazing_an_edge_neither_enters_nor_leaves():
+    # through the box's edge x = 1, z = 1 from the outside on both sides: the ray meets the
+    # two faces there at one place, entering one and leaving the other. Counted as two
+    # crossings in the wrong order, the next stretch inside never closed (a noisy scan's
+    # folds put a proposed head joint 8 % of the height in front of the face)
+    rays = RayCaster(*_box())
+    origin, direction = np.array([0.0, 0.5, 2.0]), np.array([1.0, 0.0, -1.0])
+    assert len(rays.crossings(origin, direction)[0]) == 0
+    assert rays.spans(origin, direction) == []
+    # and the same box beyond the graze is still entered and left
+    boxes = np.concatenate([_box()[0], _box()[0] + [4.5, 0.0, -2.0]]), \
+        np.concatenate([_box()[1], _box()[1] + 8])
+    assert np.allclose(RayCaster(*boxes).spans(origin, direction), [(3.5, 5.0)])
+
+
 def test_misses_and_rays_pointing_away_have_no_crossings():
     rays = RayCaster(*_box())
     assert len(rays.crossings(np.array([3.0, 0, -5.0]), np.array([0, 0, 1.0]))[0]) == 0
