@@ -27,6 +27,11 @@ PROPOSED_NAMES = ("Hips", "Spine", "Spine1", "Neck", "Head") + tuple(
 FULL_SET = 9
 #: Proposals less sure than this are named in a warning.
 LOW_CONFIDENCE = 0.5
+#: Proposals less sure than this were not found (no neck narrower than the head; left and
+#: right ones a twentieth of the height or more from mirror images): no rig is made from
+#: them, the person is asked to click them. (Measured: only the robot, its head and arms at
+#: 0.00, has any among the 11 bodies in five facings; every other proposal is 0.34 or more.)
+NOT_FOUND = 0.05
 #: Fewest markers that make a skeleton (one bone).
 MIN_MARKERS = 2
 
@@ -55,7 +60,8 @@ def complete_markers(mesh, surface, given, up, *, options):
         Too few markers and no proposal asked for; given markers whose names say nothing
         kinskel knows, with proposals to make around them.
     NotHumanoidError
-        (a BadInputError) The mesh is not a standing humanoid, saying what was not found.
+        (a BadInputError) The mesh is not a standing humanoid, saying what was not found;
+        or joints were not found on it (confidence under ``NOT_FOUND``), naming them.
     """
     wanted = options.propose == "missing" or (options.propose == "auto" and len(given) < FULL_SET)
     if not wanted:
@@ -83,6 +89,12 @@ def complete_markers(mesh, surface, given, up, *, options):
                                f"({error})") from None
     names = [PROPOSED_NAMES[k] for k in missing]
     confidence = proposal.confidence[missing]
+    lost = [n for n, c in zip(names, confidence) if c < NOT_FOUND]
+    if lost:
+        raise NotHumanoidError(
+            f"{mesh.name}: cannot propose markers for {', '.join(lost)}: not found on the "
+            "mesh (no neck narrower than the head, or left and right far from mirror images); "
+            "click them and pass --markers FILE.json, the rest is proposed around them")
     unsure = [f"{n} ({c:.2f})" for n, c in zip(names, confidence) if c < LOW_CONFIDENCE]
     if unsure:
         warnings.warn(f"{mesh.name}: proposed markers with low confidence: {', '.join(unsure)}; "

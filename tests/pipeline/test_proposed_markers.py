@@ -102,14 +102,32 @@ def test_any_facing_and_a_z_up_stage_give_the_same_rig(name, facing, z_up):
     assert mean <= limit_mean + 0.5 and worst <= limit_worst + 1.4 and trunk <= limit_trunk + 0.8
 
 
-def test_the_robot_gets_a_tree_and_a_warning_that_its_arms_are_not_found():
+def test_the_robot_is_refused_naming_what_was_not_found_and_rigged_once_those_are_clicked():
+    # its head is two fifths of its height and its arms hang forwards: the proposal found no
+    # neck and arms that are no mirror images (confidence 0.00); rigged from them anyway, its
+    # limbs were 8.2 % of the height off, its neck 30 %
+    from kinskel_usd.errors import NotHumanoidError
+
     mesh, truth = _subject("robot_expressive")
-    result, _, parents, caught = _rig(mesh, truth)
+    with pytest.raises(NotHumanoidError) as refused:
+        _rig(mesh, truth)
+    message = str(refused.value)
+    assert "\n" not in message and "--markers" in message
+    lost = message.split("cannot propose markers for ")[1].split(": not found")[0].split(", ")
+    assert {"Neck", "Head", "LeftArm", "RightArm"} <= set(lost) <= set(PROPOSED_NAMES), message
+    # clicked, the rest is proposed around them: measured limbs 1.78 % mean; the feet,
+    # 5.7 % off, are named as unsure
+    triangles = mesh.face_indices.reshape(-1, 3)
+    clicked = markers_seen_from(np.array([0.0, 0.0, 1.0]), mesh.points, triangles,
+                                {n: truth[n] for n in lost if n in truth})
+    _, error, parents, caught = _rig(mesh, truth, markers=Markers(tuple(clicked),
+                                                                  np.array(list(clicked.values()))))
     assert parents == {n: CMU_PARENTS[n] for n in PROPOSED_NAMES}
+    # (the robot's elbows are off where clicked as well: its left one 3.5 %, in accuracy.py)
+    assert all(error[n] <= 1.0 for n in clicked if "ForeArm" not in n), error
+    assert np.mean([e for n, e in error.items() if n in LIMBS]) <= 2.0, error
     unsure = [w for w in caught if "low confidence" in w]
-    assert len(unsure) == 1 and "LeftArm" in unsure[0] and "RightArm" in unsure[0], caught
-    confidence = {j["marker"]: j["confidence"] for j in result.report.joints}
-    assert confidence["LeftArm"] < 0.5 and confidence["LeftUpLeg"] > 0.5
+    assert len(unsure) == 1 and "LeftFoot" in unsure[0] and "RightFoot" in unsure[0], caught
 
 
 def test_knees_given_stay_where_the_user_put_them_and_the_rest_is_no_worse():
