@@ -31,6 +31,7 @@ from ..roles import CENTRE, LEFT, RIGHT, JointRoles
 from .body_volume import BodyVolume, grid_turn
 from .arms import arm_joints, arm_reach
 from .limbs import find_extremities, limb_path
+from .midplane import across_the_body, mirror_confidence
 from .rays import RayCaster
 
 #: (role, side) of each proposed joint, in this order.
@@ -88,9 +89,6 @@ HEAD_SHARE, NECK_SHARE, NARROW_NECK_SHARE = 0.82, 0.91, 1.15
 PELVIS_RISE = 0.012
 #: Spine joints at these shares of the way from the pelvis to the neck.
 SPINE_SHARES = (0.37, 0.70)
-#: A proposal's confidence falls to 0 when it differs from its mirrored twin by this share
-#: of the height.
-ASYMMETRY_SCALE = 0.05
 
 
 @dataclass(frozen=True)
@@ -219,10 +217,13 @@ def _propose(vertices, triangles, up, front, known, grid_offset):
     for k, share in zip((1, 2), SPINE_SHARES):
         positions[k] = known.get(k, pelvis + share * (neck - pelvis))
     middle = 0.5 * (positions[slot[("thigh", LEFT)]] + positions[slot[("thigh", RIGHT)]])
+    shoulders, ankles = ([positions[slot[(role, side)]] for side in (LEFT, RIGHT)]
+                         for role in ("upper_arm", "foot"))
+    across = across_the_body(ends.left, shoulders, ankles)
     for k, (role, side) in enumerate(PROPOSED):
-        if side == CENTRE and k not in known:  # on the midline between the hips
-            positions[k] -= ((positions[k] - middle) @ ends.left) * ends.left
-    confidence = _confidence(positions, feature, known, ends, height)
+        if side == CENTRE and k not in known:  # on the midplane through the hips
+            positions[k] -= ((positions[k] - middle) @ across) * across
+    confidence = mirror_confidence(positions, feature, known, PROPOSED, middle, across, height)
     roles = JointRoles(tuple(r for r, _ in PROPOSED), [s for _, s in PROPOSED])
     return ProposedJoints(roles, positions, confidence, up, ends.front, ends.left)
 
@@ -375,19 +376,3 @@ def _head_rays(vertices, triangles, crown, up, height):
     low = crown.points[0] @ up - (HEAD_SPAN[1] + 0.05) * height
     keep = (np.asarray(vertices)[triangles] @ up).max(axis=1) > low
     return RayCaster(vertices, np.asarray(triangles)[keep])
-
-
-def _confidence(positions, feature, known, ends, height):
-    """Feature quality times agreement with the mirrored twin across the midline."""
-    mid = 0.5 * (positions[PROPOSED.index(("thigh", LEFT))] + positions[PROPOSED.index(("thigh", RIGHT))])
-    mirrored = positions - 2.0 * np.outer((positions - mid) @ ends.left, ends.left)
-    confidence = feature.copy()
-    for k, (role, side) in enumerate(PROPOSED):
-        if side != CENTRE and PROPOSED.index((role, -side)) not in known:
-            # (a known twin is a marker on the skin, not a joint inside: no comparison)
-            twin = PROPOSED.index((role, -side))
-            asymmetry = np.linalg.norm(positions[k] - mirrored[twin]) / height
-            confidence[k] *= float(np.clip(1.0 - asymmetry / ASYMMETRY_SCALE, 0.0, 1.0))
-    for k in known:
-        confidence[k] = 1.0
-    return confidence

@@ -94,7 +94,8 @@ def complete_markers(mesh, surface, given, up, *, options):
         raise NotHumanoidError(
             f"{mesh.name}: cannot propose markers for {', '.join(lost)}: not found on the "
             "mesh (no neck narrower than the head, or left and right far from mirror images); "
-            "click them and pass --markers FILE.json, the rest is proposed around them")
+            "click them and pass --markers FILE.json --propose missing: the rest is proposed "
+            "around them")
     unsure = [f"{n} ({c:.2f})" for n, c in zip(names, confidence) if c < LOW_CONFIDENCE]
     if unsure:
         warnings.warn(f"{mesh.name}: proposed markers with low confidence: {', '.join(unsure)}; "
