@@ -208,7 +208,7 @@ def _propose(vertices, triangles, up, front, known, grid_offset):
             reach = max(reach, twin)  # an armpit closed on one side only shortens that arm
         shoulder, elbow, wrist = arm_joints(arms[side], reach, known.get(slot[("upper_arm", side)]))
         if arms[side].at(reach) @ up < low:
-            quality = 0.2  # the arm joins the trunk low: held against the body, not found
+            quality = 0.0  # the arm joins the trunk low: held against the body, not found
         put("upper_arm", side, shoulder, quality)
         put("forearm", side, elbow, quality)
         put("hand", side, wrist)

@@ -103,6 +103,22 @@ def test_any_facing_and_a_z_up_stage_give_the_same_rig(name, facing, z_up):
     assert mean <= limit_mean + 0.5 and worst <= limit_worst + 1.4 and trunk <= limit_trunk + 0.8
 
 
+def test_arms_held_against_the_body_are_refused_naming_them():
+    # 80 degrees below horizontal, the arms' paths join the trunk at the elbows: proposed
+    # anyway (confidence 0.06), the arms were 13.6 % of the height off, 28 % at worst
+    from kinskel_usd.errors import NotHumanoidError
+    from kinskel_usd.geometry.sample_body import make_humanoid
+
+    body = make_humanoid(arm_angle=80.0)
+    mesh = PolygonMesh(body.points, body.face_counts, body.face_indices, name="arms down")
+    with pytest.raises(NotHumanoidError) as refused, warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rig_mesh(mesh, NONE)
+    message = str(refused.value)
+    assert message.startswith("arms down: cannot propose markers for LeftArm, LeftForeArm"), message
+    assert "RightArm" in message and "--propose missing" in message
+
+
 def test_the_robot_is_refused_naming_what_was_not_found_and_rigged_once_those_are_clicked():
     # its head is two fifths of its height and its arms hang forwards: the proposal found no
     # neck and arms that are no mirror images (confidence 0.00); rigged from them anyway, its
