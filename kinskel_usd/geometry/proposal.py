@@ -4,7 +4,8 @@ From the extremities and medial limb paths (:mod:`~kinskel_usd.geometry.limbs`):
 
 - **ankle**: where a leg's path, coming back from the toes, turns upright;
 - **hip**: where it leaves the upright thigh and turns in towards the pelvis, taken on
-  the thigh's own line (the path itself cuts the corner);
+  the thigh's own line (the path itself cuts the corner); under a skirt that hides the
+  crotch, guessed from proportion on the leg's line from the ankle through the knee;
 - **knee**: on the leg between ankle and hip, at the share of the leg that thigh and shin
   have in human proportions (straight legs show no bend to find);
 - **shoulder**: just before an arm's path, coming from the hand, first passes over the
@@ -53,6 +54,12 @@ HIP_DROP = 0.03
 #: over five facings -> 1.30-1.43 %; Quaternius 1.36-1.97 % over four grid offsets ->
 #: 1.35-1.64 %; Cesium Man, whose hips are below its crotch, 1.88-1.95 -> 2.08-2.16 %).
 HIP_ABOVE_CROTCH, CROTCH_AGREES = 0.045, 0.04
+#: Where the first surface up from the floor between the ankles is farther below the
+#: paths' meeting point than that, it is a skirt's hem hiding the crotch (the paths meet in
+#: the skirt's solid, below the hips too): the hips are guessed at HIDDEN_HIPS of the height
+#: above the floor (0.512-0.539 on the MakeHuman, Quaternius and generated bodies), with
+#: HIDDEN_QUALITY, so that a warning names them.
+HIDDEN_HIPS, HIDDEN_QUALITY = 0.52, 0.4
 #: Ankles farther than this share of the height in front of (or behind) the neck do not
 #: stand under the body.
 SITTING = 0.2
@@ -182,7 +189,10 @@ def _propose(vertices, triangles, up, front, known, grid_offset):
     rays = RayCaster(vertices, triangles)
     hip_level = _hip_level(legs, ankles, up, height, volume.cell)
     crotch = _crotch(vertices, rays, ankles, up, height)
-    if crotch is not None:
+    hidden = crotch is not None and crotch + (HIP_ABOVE_CROTCH + CROTCH_AGREES) * height < hip_level
+    if hidden:
+        hip_level = float((vertices @ up).min()) + HIDDEN_HIPS * height
+    elif crotch is not None:
         above = crotch + HIP_ABOVE_CROTCH * height
         if abs(above - hip_level) < CROTCH_AGREES * height:
             hip_level = 0.5 * (hip_level + above)
@@ -194,6 +204,9 @@ def _propose(vertices, triangles, up, front, known, grid_offset):
         ankle = put("foot", side, ankle, quality)
         hip, quality = _hip(leg, up, ankle_i, hip_level)
         hip = hip + side * HIP_OUTSIDE * height * ends.left
+        if hidden and not thighs:  # on the leg's line from the ankle through the knee
+            shin = _at_rise(leg, up, ankle_i, KNEE_SHARE * (hip_level - ankle @ up)) - ankle
+            hip, quality = ankle + shin * ((hip_level - ankle @ up) / (shin @ up)), HIDDEN_QUALITY
         hip = put("thigh", side, hip, quality)
         put("toe", side, leg.at(TOE_SHARE * leg.arc[ankle_i]))
         put("shin", side, leg.at(leg.arc[leg.nearest(ankle + KNEE_SHARE * (hip - ankle))]))

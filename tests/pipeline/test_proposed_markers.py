@@ -103,6 +103,23 @@ def test_any_facing_and_a_z_up_stage_give_the_same_rig(name, facing, z_up):
     assert mean <= limit_mean + 0.5 and worst <= limit_worst + 1.4 and trunk <= limit_trunk + 0.8
 
 
+@pytest.mark.parametrize("arm_angle", [0.0, 45.0])
+def test_a_skirt_hiding_the_crotch_gets_hips_from_proportion_and_named_as_unsure(arm_angle):
+    # the legs' paths meet in the skirt's solid and the first surface over the floor is its
+    # hem: the hips had been 7.2-7.4 % of the height low, limbs 2.32-2.66 %, trunk 3.2-3.4 %,
+    # at full confidence. Measured now: limbs 1.27 / 0.84 %, worst 2.63 / 1.62 %
+    from kinskel_usd.geometry.sample_characters import make_skirted_humanoid
+    from kinskel_usd.sample import marked_body
+
+    mesh, _, truth = marked_body(make_skirted_humanoid(arm_angle=arm_angle), "skirt")
+    _, error, parents, caught = _rig(mesh, truth)
+    mean, worst, trunk = _figures(error)
+    assert parents == {n: CMU_PARENTS[n] for n in PROPOSED_NAMES}
+    assert mean <= 1.5 and worst <= 4.0 and trunk <= 2.0, error
+    unsure = [w for w in caught if "low confidence" in w]
+    assert unsure and "LeftUpLeg" in unsure[0] and "RightUpLeg" in unsure[0], caught
+
+
 def test_arms_held_against_the_body_are_refused_naming_them():
     # 80 degrees below horizontal, the arms' paths join the trunk at the elbows: proposed
     # anyway (confidence 0.06), the arms were 13.6 % of the height off, 28 % at worst
