@@ -1,9 +1,9 @@
 """A standing humanoid's midplane: the plane its left and right joints mirror each other in.
 
-It holds the body's up-down line, so a body standing a few degrees off the stage's up (a
-scan taken on a slope, a sculpt a little askew) leans its midplane with it: the trunk's
-joints are put on that plane, and each left or right joint is checked against the mirror
-image of its twin in it.
+It holds the body's up-down line (from between its ankles to its neck), so a body standing
+a few degrees off the stage's up (a scan taken on a slope, a sculpt a little askew) leans
+its midplane with it: the trunk's joints are put on that plane, each left or right joint is
+checked against the mirror image of its twin in it, and the crotch is looked for along it.
 """
 from __future__ import annotations
 
@@ -11,25 +11,30 @@ import numpy as np
 
 from ..roles import CENTRE
 
-#: Leans below this (degrees) are taken for none: on the 9 upright bodies with ground truth
-#: the line between the ankles' and the shoulders' middles leans 0.07-0.37 degrees.
-LEAN_NOISE = 1.0
+#: Leans below this (degrees) are taken for none: on the 8 upright bodies with ground truth,
+#: in five facings and two grid offsets, the line from between the ankles to the neck
+#: leans 1.41 degrees at most.
+LEAN_NOISE = 2.0
 #: A proposal's confidence falls to 0 when it differs from its mirrored twin by this share
 #: of the height.
 ASYMMETRY_SCALE = 0.05
 
 
-def across_the_body(left, shoulders, ankles):
-    """The unit left-right direction square to the body's up-down line, which runs from
-    the middle of its ``ankles`` to the middle of its ``shoulders`` (two points each);
-    ``left`` itself (square to the stage's up) when the line leans less than
-    ``LEAN_NOISE``."""
-    standing = np.mean(shoulders, axis=0) - np.mean(ankles, axis=0)
-    standing = standing / max(np.linalg.norm(standing), 1e-300)
+def standing_line(lower, upper, up):
+    """The unit direction from ``lower`` to ``upper`` (points on the body's up-down line),
+    or ``up`` itself when that leans less than ``LEAN_NOISE`` from it."""
+    up = np.asarray(up, dtype=np.float64)
+    line = np.asarray(upper, dtype=np.float64) - lower
+    line = line / max(np.linalg.norm(line), 1e-300)
+    lean = np.degrees(np.arccos(np.clip(line @ up, -1.0, 1.0)))
+    return line if lean >= LEAN_NOISE else up
+
+
+def across_the_body(left, standing):
+    """The unit left-right direction: ``left`` square to the body's up-down line
+    ``standing`` (a unit vector, see :func:`standing_line`)."""
     across = left - (left @ standing) * standing
-    across = across / max(np.linalg.norm(across), 1e-300)
-    lean = np.degrees(np.arccos(np.clip(across @ left, -1.0, 1.0)))
-    return across if lean >= LEAN_NOISE else np.asarray(left, dtype=np.float64)
+    return across / max(np.linalg.norm(across), 1e-300)
 
 
 def mirror_confidence(positions, feature, known, entries, middle, across, height):

@@ -32,7 +32,7 @@ from ..roles import CENTRE, LEFT, RIGHT, JointRoles
 from .body_volume import BodyVolume, grid_turn
 from .arms import arm_joints, arm_reach
 from .limbs import find_extremities, limb_path
-from .midplane import across_the_body, mirror_confidence
+from .midplane import across_the_body, mirror_confidence, standing_line
 from .rays import RayCaster
 
 #: (role, side) of each proposed joint, in this order.
@@ -188,7 +188,8 @@ def _propose(vertices, triangles, up, front, known, grid_offset):
     ankles = {side: _ankle(legs[side], up, height) for side in (LEFT, RIGHT)}
     rays = RayCaster(vertices, triangles)
     hip_level = _hip_level(legs, ankles, up, height, volume.cell)
-    crotch = _crotch(vertices, rays, ankles, up, height)
+    standing = standing_line(0.5 * (ankles[LEFT][1] + ankles[RIGHT][1]), neck, up)
+    crotch = _crotch(vertices, rays, ankles, standing, up, height)
     hidden = crotch is not None and crotch + (HIP_ABOVE_CROTCH + CROTCH_AGREES) * height < hip_level
     if hidden:
         hip_level = float((vertices @ up).min()) + HIDDEN_HIPS * height
@@ -230,9 +231,7 @@ def _propose(vertices, triangles, up, front, known, grid_offset):
     for k, share in zip((1, 2), SPINE_SHARES):
         positions[k] = known.get(k, pelvis + share * (neck - pelvis))
     middle = 0.5 * (positions[slot[("thigh", LEFT)]] + positions[slot[("thigh", RIGHT)]])
-    shoulders, ankles = ([positions[slot[(role, side)]] for side in (LEFT, RIGHT)]
-                         for role in ("upper_arm", "foot"))
-    across = across_the_body(ends.left, shoulders, ankles)
+    across = across_the_body(ends.left, standing)
     for k, (role, side) in enumerate(PROPOSED):
         if side == CENTRE and k not in known:  # on the midplane through the hips
             positions[k] -= ((positions[k] - middle) @ across) * across
@@ -310,13 +309,16 @@ def _hip_level(legs, ankles, up, height, cell):
     return level
 
 
-def _crotch(vertices, rays, ankles, up, height):
+def _crotch(vertices, rays, ankles, standing, up, height):
     """How high the crotch is: the first surface a ray meets going up from the floor
-    between the two ankles (None when it meets none)."""
+    between the two ankles along the body's ``standing`` line (straight up, a ray in a
+    body leaning off the stage's up would meet the inside of a thigh); None when it meets
+    none."""
     between = 0.5 * (ankles[LEFT][1] + ankles[RIGHT][1])
-    start = between - (between @ up - (vertices @ up).min() + 0.05 * height) * up
-    hits, _ = rays.crossings(start, up)
-    return float(start @ up + hits[0]) if len(hits) else None
+    start = between - standing * ((between @ up - (vertices @ up).min() + 0.05 * height)
+                                  / (standing @ up))
+    hits, _ = rays.crossings(start, standing)
+    return float((start + standing * hits[0]) @ up) if len(hits) else None
 
 
 def _hip(leg, up, ankle_i, hip_level):

@@ -1,10 +1,10 @@
 """The midplane a standing body's left and right joints mirror each other in."""
 import numpy as np
 
-from kinskel_usd.geometry.midplane import across_the_body, mirror_confidence
+from kinskel_usd.geometry.midplane import across_the_body, mirror_confidence, standing_line
 from kinskel_usd.roles import CENTRE, LEFT, RIGHT
 
-LEFT_AXIS = np.array([1.0, 0.0, 0.0])
+LEFT_AXIS, UP = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
 
 
 def _leaning(degrees):
@@ -12,20 +12,17 @@ def _leaning(degrees):
     return np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
 
 
-def test_an_upright_body_and_one_within_the_noise_keep_the_stage_s_left():
-    shoulders, ankles = [[0.2, 1.4, 0], [-0.2, 1.4, 0]], [[0.1, 0.05, 0], [-0.1, 0.05, 0]]
-    assert np.array_equal(across_the_body(LEFT_AXIS, shoulders, ankles), LEFT_AXIS)
-    turn = _leaning(0.8)  # under LEAN_NOISE
-    leaning = across_the_body(LEFT_AXIS, np.array(shoulders) @ turn.T, np.array(ankles) @ turn.T)
-    assert np.array_equal(leaning, LEFT_AXIS)
+def test_a_line_within_the_noise_of_up_is_up():
+    assert np.array_equal(standing_line([0, 0, 0], [0.03, 1.0, 0], UP), UP)  # 1.7 degrees
+    lean = standing_line([0, 0, 0], [0.1, 1.0, 0], UP)
+    assert np.allclose(lean, np.array([0.1, 1.0, 0]) / np.linalg.norm([0.1, 1.0, 0]))
 
 
-def test_a_leaning_body_leans_its_left_right_direction_with_it():
+def test_left_and_right_lie_square_to_the_line_the_body_stands_along():
+    assert np.array_equal(across_the_body(LEFT_AXIS, UP), LEFT_AXIS)
     turn = _leaning(4.0)
-    shoulders = np.array([[0.2, 1.4, 0], [-0.2, 1.4, 0]]) @ turn.T
-    ankles = np.array([[0.1, 0.05, 0], [-0.1, 0.05, 0]]) @ turn.T
-    across = across_the_body(LEFT_AXIS, shoulders, ankles)
-    assert np.allclose(across, turn @ LEFT_AXIS)
+    standing = standing_line(np.zeros(3), turn @ [0.0, 1.4, 0.0], UP)
+    assert np.allclose(across_the_body(LEFT_AXIS, standing), turn @ LEFT_AXIS)
 
 
 def test_twins_far_from_mirror_images_lose_their_confidence():
@@ -39,3 +36,4 @@ def test_twins_far_from_mirror_images_lose_their_confidence():
     confidence = mirror_confidence(positions, feature, {4: None}, entries, np.zeros(3),
                                    LEFT_AXIS, 1.0)
     assert np.allclose(confidence, [1.0, 0.8, 0.8, 1.0, 1.0])
+
