@@ -69,7 +69,7 @@ def test_a_t_pose_and_a_steep_a_pose(humanoid):
 def test_a_body_leaning_sideways_keeps_its_trunk_and_its_confidence(humanoid, lean):
     # standing 4 degrees off the stage's up (a scan on a slope): the trunk's joints go on
     # the body's own midplane, and left and right are compared in it. Measured 2026-12-22
-    # on the MakeHuman base leaning 5 degrees: trunk 3.03 -> 1.45 % of the height, and 12
+    # on the MakeHuman base leaning 5 degrees: trunk 3.03 -> 1.41 % of the height, and 12
     # joints had been named as unsure, none now
     body, triangles = humanoid
     height = np.ptp(body.points[:, 1])
@@ -80,7 +80,7 @@ def test_a_body_leaning_sideways_keeps_its_trunk_and_its_confidence(humanoid, le
         proposal = propose_joints(body.points @ turn.T, triangles, np.array([0.0, 1.0, 0.0]))
         trunk.append(np.mean([np.linalg.norm(proposal.positions[k] - turn @ body.joints[n])
                               for k, n in enumerate(NAMES[:5])]) / height)
-    assert trunk[1] < trunk[0] + 0.005, trunk  # measured 1.55 % upright, 1.57 and 1.72 % leaning
+    assert trunk[1] < trunk[0] + 0.005, trunk  # measured 1.55 % upright, 1.57 and 1.74 % leaning
     assert proposal.confidence.min() > 0.5, dict(zip(NAMES, np.round(proposal.confidence, 2)))
 
 
