@@ -205,8 +205,8 @@ def _propose(vertices, triangles, up, front, known, grid_offset):
         ankle = put("foot", side, ankle, quality)
         hip, quality = _hip(leg, up, ankle_i, hip_level)
         hip = hip + side * HIP_OUTSIDE * height * ends.left
-        if hidden and not thighs:  # on the leg's line from the ankle through the knee
-            shin = _at_rise(leg, up, ankle_i, KNEE_SHARE * (hip_level - ankle @ up)) - ankle
+        shin = _at_rise(leg, up, ankle_i, KNEE_SHARE * (hip_level - ankle @ up)) - ankle
+        if hidden and not thighs and shin @ up > 0:  # on the leg's line through the knee
             hip, quality = ankle + shin * ((hip_level - ankle @ up) / (shin @ up)), HIDDEN_QUALITY
         hip = put("thigh", side, hip, quality)
         put("toe", side, leg.at(TOE_SHARE * leg.arc[ankle_i]))

@@ -27,10 +27,11 @@ PROPOSED_NAMES = ("Hips", "Spine", "Spine1", "Neck", "Head") + tuple(
 FULL_SET = 9
 #: Proposals less sure than this are named in a warning.
 LOW_CONFIDENCE = 0.5
-#: Proposals less sure than this were not found (no neck narrower than the head; left and
-#: right ones a twentieth of the height or more from mirror images): no rig is made from
-#: them, the person is asked to click them. (Measured: only the robot, its head and arms at
-#: 0.00, has any among the 11 bodies in five facings; every other proposal is 0.34 or more.)
+#: Proposals less sure than this were not found (no neck narrower than the head; an arm
+#: whose path joins the trunk low, held against the body; left and right ones a twentieth of
+#: the height or more from mirror images): no rig is made from them, the person is asked to
+#: click them. (Measured: only the robot, its head, arms and legs at 0.00, has any among the
+#: 11 bodies in five facings; every other proposal is 0.31 or more.)
 NOT_FOUND = 0.05
 #: Fewest markers that make a skeleton (one bone).
 MIN_MARKERS = 2
@@ -93,7 +94,8 @@ def complete_markers(mesh, surface, given, up, *, options):
     if lost:
         raise NotHumanoidError(
             f"{mesh.name}: cannot propose markers for {', '.join(lost)}: not found on the "
-            "mesh (no neck narrower than the head, or left and right far from mirror images); "
+            "mesh (no neck narrower than the head, an arm held against the body, or left and "
+            "right far from mirror images); "
             "click them and pass --markers FILE.json --propose missing: the rest is proposed "
             "around them")
     unsure = [f"{n} ({c:.2f})" for n, c in zip(names, confidence) if c < LOW_CONFIDENCE]
