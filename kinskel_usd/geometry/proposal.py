@@ -188,8 +188,9 @@ def _propose(vertices, triangles, up, front, known, grid_offset):
     ankles = {side: _ankle(legs[side], up, height) for side in (LEFT, RIGHT)}
     rays = RayCaster(vertices, triangles)
     hip_level = _hip_level(legs, ankles, up, height, volume.cell)
-    standing = standing_line(0.5 * (ankles[LEFT][1] + ankles[RIGHT][1]), neck, up)
-    crotch = _crotch(vertices, rays, ankles, standing, up, height)
+    between = 0.5 * (ankles[LEFT][1] + ankles[RIGHT][1])
+    standing = standing_line(between, neck, up)
+    crotch = _crotch(vertices, rays, between, standing, up, height)
     hidden = crotch is not None and crotch + (HIP_ABOVE_CROTCH + CROTCH_AGREES) * height < hip_level
     if hidden:
         hip_level = float((vertices @ up).min()) + HIDDEN_HIPS * height
@@ -205,9 +206,11 @@ def _propose(vertices, triangles, up, front, known, grid_offset):
         ankle = put("foot", side, ankle, quality)
         hip, quality = _hip(leg, up, ankle_i, hip_level)
         hip = hip + side * HIP_OUTSIDE * height * ends.left
-        shin = _at_rise(leg, up, ankle_i, KNEE_SHARE * (hip_level - ankle @ up)) - ankle
-        if hidden and not thighs and shin @ up > 0:  # on the leg's line through the knee
-            hip, quality = ankle + shin * ((hip_level - ankle @ up) / (shin @ up)), HIDDEN_QUALITY
+        if hidden and not thighs:  # on the leg's line from the ankle through the knee
+            shin = _at_rise(leg, up, ankle_i, KNEE_SHARE * (hip_level - ankle @ up)) - ankle
+            if shin @ up > 0:
+                hip = ankle + shin * ((hip_level - ankle @ up) / (shin @ up))
+                quality = HIDDEN_QUALITY
         hip = put("thigh", side, hip, quality)
         put("toe", side, leg.at(TOE_SHARE * leg.arc[ankle_i]))
         put("shin", side, leg.at(leg.arc[leg.nearest(ankle + KNEE_SHARE * (hip - ankle))]))
@@ -230,12 +233,11 @@ def _propose(vertices, triangles, up, front, known, grid_offset):
     pelvis = put("pelvis", CENTRE, hips + PELVIS_RISE * height * up)
     for k, share in zip((1, 2), SPINE_SHARES):
         positions[k] = known.get(k, pelvis + share * (neck - pelvis))
-    middle = 0.5 * (positions[slot[("thigh", LEFT)]] + positions[slot[("thigh", RIGHT)]])
     across = across_the_body(ends.left, standing)
     for k, (role, side) in enumerate(PROPOSED):
         if side == CENTRE and k not in known:  # on the midplane through the hips
-            positions[k] -= ((positions[k] - middle) @ across) * across
-    confidence = mirror_confidence(positions, feature, known, PROPOSED, middle, across, height)
+            positions[k] -= ((positions[k] - hips) @ across) * across
+    confidence = mirror_confidence(positions, feature, known, PROPOSED, hips, across, height)
     roles = JointRoles(tuple(r for r, _ in PROPOSED), [s for _, s in PROPOSED])
     return ProposedJoints(roles, positions, confidence, up, ends.front, ends.left)
 
@@ -309,12 +311,11 @@ def _hip_level(legs, ankles, up, height, cell):
     return level
 
 
-def _crotch(vertices, rays, ankles, standing, up, height):
+def _crotch(vertices, rays, between, standing, up, height):
     """How high the crotch is: the first surface a ray meets going up from the floor
-    between the two ankles along the body's ``standing`` line (straight up, a ray in a
+    ``between`` the two ankles along the body's ``standing`` line (straight up, a ray in a
     body leaning off the stage's up would meet the inside of a thigh); None when it meets
     none."""
-    between = 0.5 * (ankles[LEFT][1] + ankles[RIGHT][1])
     start = between - standing * ((between @ up - (vertices @ up).min() + 0.05 * height)
                                   / (standing @ up))
     hits, _ = rays.crossings(start, standing)
