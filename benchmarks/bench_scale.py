@@ -7,8 +7,8 @@ One MakeHuman body (mh_base_neutral, 13k vertices) subdivided once, twice and th
 (each time every triangle into four, then one light Taubin smoothing step), its true
 joints clicked from the front as markers; each size imported to USD and rigged by the
 whole `kinskel rig` command in a fresh process. Per size: wall time (median of the runs),
-peak memory of that process, and the joints' distance from the 13k rig's and from the
-body's ground truth, % of height. ``--stages`` prints the rig's time per stage too.
+peak memory (of the command's two processes, usd-core's and the stages', added), and the
+joints' distance from the 13k rig's and from the body's ground truth, % of height. ``--stages`` prints the rig's time per stage too.
 ``--input``: the asset's format (default usdc, the binary one a pipeline keeps scans in;
 usda, text, takes 1.3 s more to open at 856k).
 
@@ -98,8 +98,11 @@ def main():
             seconds, peak = run(["--quiet", "rig", str(asset), "-o", str(folder / f"{label}_rig.usdc"),
                                  "--report", str(report), "--no-cache"])
             times.append(seconds)
-            peaks.append(peak)
-            contraction.append(json.loads(report.read_text())["timings_s"]["contract"])
+            done = json.loads(report.read_text())
+            # the command rigs in two processes (usd-core's and the stages'): both at once
+            peaks.append(sum(done["peak_memory_mib"].values()) if "peak_memory_mib" in done
+                         else peak)
+            contraction.append(done["timings_s"]["contract"])
             if args.skeletor:
                 skeletor.append(skeletor_contraction(args.skeletor, obj))
         done = json.loads(report.read_text())

@@ -17,11 +17,8 @@ from .errors import BadInputError, NotHumanoidError
 from .files import write_text
 from .marker_files import read_markers_json
 from .mesh_files import read_mesh_file
-from .model import Markers
+from .model import MIN_MARKERS, Markers
 from .options import RigOptions
-from .pipeline.proposal import MIN_MARKERS
-from .pipeline.rig import rig_mesh
-from .pipeline.runner import recorded_warnings
 from .results import ImportResult, RigResult
 
 
@@ -54,43 +51,91 @@ def rig(stage, *, markers=None, mesh=None, options=None, progress=None, up=None)
         No usable mesh, too few markers, a bad markers file, a mesh that is not a
         standing humanoid when markers are to be proposed.
     """
-    from .usd.character import body_parts, joined, record_markers, write_character_rig
-    from .usd.read import ONLY_MESH, choose_mesh, read_markers, stage_name, up_vector
-    from .usd.write import skel_root_path
+    from .pipeline.runner import recorded_warnings
 
     started = time.perf_counter()
     with recorded_warnings() as caught:
-        prim, choice = choose_mesh(stage, mesh)
-        if mesh is None and choice != ONLY_MESH:
-            warnings.warn(f"body mesh: <{prim.GetPath()}>, {choice}")
-        skel_root_path(prim)  # a mesh no SkelRoot can hold fails before any work
-        parts = body_parts(stage, prim)
-        polygons = (parts[0][1] if len(parts) == 1 else
-                    joined([part for _, part in parts], str(prim.GetPath())))
-        if len(parts) > 1:
-            warnings.warn(f"the body is made of {len(parts)} meshes (<{prim.GetPath()}> holds "
-                          f"less than half their surface): rigged as one")
-        found = _markers(markers) if markers is not None else read_markers(stage)
-        if (options or RigOptions()).propose == "never" and len(found) < MIN_MARKERS:
-            raise BadInputError(f"{stage_name(stage)}: {len(found)} joint marker(s) found; a "
+        body = read_body(stage, markers=markers, mesh=mesh, options=options, up=up)
+        body.read_time = time.perf_counter() - started
+        result = rig_body(body, options=options, progress=progress)
+        written = author_rig(stage, body, result)
+    return rig_result(body, result, written, caught)
+
+
+class Body:
+    """What a rig reads from a stage: the body's prims (``prim``, ``parts``, kept where the
+    stage is) and the plain data the stages take (``polygons``, ``markers``, ``up``)."""
+
+    def __init__(self, stage, markers, mesh, options, up):
+        from .usd.character import body_parts, joined
+        from .usd.read import ONLY_MESH, choose_mesh, read_markers, stage_name, up_vector
+        from .usd.write import skel_root_path
+
+        self.name = stage_name(stage)
+        self.prim, self.choice = choose_mesh(stage, mesh)
+        if mesh is None and self.choice != ONLY_MESH:
+            warnings.warn(f"body mesh: <{self.prim.GetPath()}>, {self.choice}")
+        skel_root_path(self.prim)  # a mesh no SkelRoot can hold fails before any work
+        self.parts = body_parts(stage, self.prim)
+        self.polygons = (self.parts[0][1] if len(self.parts) == 1 else
+                         joined([part for _, part in self.parts], str(self.prim.GetPath())))
+        if len(self.parts) > 1:
+            warnings.warn(f"the body is made of {len(self.parts)} meshes (<{self.prim.GetPath()}> "
+                          "holds less than half their surface): rigged as one")
+        self.markers = _markers(markers) if markers is not None else read_markers(stage)
+        if (options or RigOptions()).propose == "never" and len(self.markers) < MIN_MARKERS:
+            raise BadInputError(f"{self.name}: {len(self.markers)} joint marker(s) found; a "
                                 f"skeleton needs at least {MIN_MARKERS} (add marker prims or "
                                 "pass --markers FILE.json)")
-        read_time = time.perf_counter() - started
-        try:
-            result = rig_mesh(polygons, found, up=up_vector(stage) if up is None else up,
-                              options=options, progress=progress)
-        except NotHumanoidError as error:
-            raise NotHumanoidError(f"{stage_name(stage)}: {error}", error.part) from None
-        started = time.perf_counter()
-        paths, bound, skipped = write_character_rig(stage, prim, result, parts)
-        record_markers(stage, prim, result.markers)
+        self.up = up_vector(stage) if up is None else up
+        self.read_time = 0.0
+
+    def plain(self):
+        """What the stages need, with no usd-core object in it (to hand to another process)."""
+        return {"name": self.name, "polygons": self.polygons, "markers": self.markers,
+                "up": self.up}
+
+
+def read_body(stage, *, markers=None, mesh=None, options=None, up=None):
+    """The :class:`Body` of a stage to rig (see :func:`rig` for the arguments)."""
+    return Body(stage, markers, mesh, options, up)
+
+
+def rig_body(body, *, options=None, progress=None):
+    """Run the rig's stages on a body's plain data (a :class:`Body` or its
+    :meth:`Body.plain` dict); needs no usd-core."""
+    from .pipeline.rig import rig_mesh
+
+    plain = body if isinstance(body, dict) else body.plain()
+    try:
+        return rig_mesh(plain["polygons"], plain["markers"], up=plain["up"], options=options,
+                        progress=progress)
+    except NotHumanoidError as error:
+        raise NotHumanoidError(f"{plain['name']}: {error}", error.part) from None
+
+
+def author_rig(stage, body, result):
+    """Author a rig's result onto the stage the body was read from; returns what
+    :func:`rig_result` takes as ``written``."""
+    from .usd.character import record_markers, write_character_rig
+
+    started = time.perf_counter()
+    paths, bound, skipped = write_character_rig(stage, body.prim, result, body.parts)
+    record_markers(stage, body.prim, result.markers)
+    return paths, bound, skipped, time.perf_counter() - started
+
+
+def rig_result(body, result, written, caught):
+    """The :class:`RigResult` of a rig: ``caught``, the warnings' messages."""
+    paths, bound, skipped, author_time = written
     report = result.report
-    report.timings = {"read": read_time, **report.timings, "author": time.perf_counter() - started}
-    report.warnings = caught
+    report.timings = {"read": body.read_time, **report.timings, "author": author_time}
+    report.warnings = list(caught)
     report_dict = report.as_dict()
+    prim = body.prim
     report_dict.update({"skel_root": str(paths.skel_root), "skeleton": str(paths.skeleton),
-                        "body_mesh": str(prim.GetPath()), "body_choice": choice,
-                        "body_parts": [str(part.GetPath()) for part, _ in parts],
+                        "body_mesh": str(prim.GetPath()), "body_choice": body.choice,
+                        "body_parts": [str(part.GetPath()) for part, _ in body.parts],
                         "bound_meshes": [str(prim.GetPath())] + [str(m.GetPath()) for m in bound],
                         "unbound_meshes": [str(m.GetPath()) for m in skipped]})
     return RigResult(result.skeleton, str(paths.skel_root), str(paths.skeleton),
@@ -125,25 +170,42 @@ def rig_file(input_path, output_path, *, markers=None, mesh=None, report_path=No
     -------
     RigResult
     """
-    from .usd.output import output_stage, save_output
+    stage, opened = open_for_rig(input_path, output_path, overwrite=overwrite, layer=layer,
+                                 progress=progress)
+    result = rig(stage, markers=markers, mesh=mesh, options=options, progress=progress, up=up)
+    save_rig(stage, result, input_path, output_path, opened=opened, report_path=report_path,
+             layer=layer, progress=progress,
+             digest=rig_digest(input_path, markers, options, mesh=mesh, up=up, layer=layer))
+    return result
+
+
+def open_for_rig(input_path, output_path, *, overwrite=False, layer=False, progress=None):
+    """The stage :func:`rig_file` authors on (see :func:`kinskel_usd.usd.output.output_stage`),
+    and the seconds it took to open."""
+    from .usd.output import output_stage
 
     started = time.perf_counter()
     if progress:
         progress(0, 1, f"reading {Path(input_path).name}")
     stage = output_stage(input_path, output_path, overwrite=overwrite, layer=layer)
-    opened = time.perf_counter() - started
-    result = rig(stage, markers=markers, mesh=mesh, options=options, progress=progress, up=up)
+    return stage, time.perf_counter() - started
+
+
+def save_rig(stage, result, input_path, output_path, *, opened, digest, report_path=None,
+             layer=False, progress=None):
+    """Save a rigged stage of :func:`open_for_rig` and write its report; completes
+    ``result.report``."""
+    from .usd.output import save_output
+
     started = time.perf_counter()
     if progress:
         progress(1, 1, f"writing {Path(output_path).name}")
-    save_output(stage, input_path, output_path, layer,
-                digest=rig_digest(input_path, markers, options, mesh=mesh, up=up, layer=layer))
+    save_output(stage, input_path, output_path, layer, digest=digest)
     result.report["timings_s"]["open"] = round(opened, 4)
     result.report["timings_s"]["save"] = round(time.perf_counter() - started, 4)
     result.report["input"], result.report["output"] = str(input_path), str(output_path)
     if report_path:
         write_report(result.report, report_path)
-    return result
 
 
 def rig_digest(input_path, markers=None, options=None, *, mesh=None, up=None, layer=False):

@@ -40,3 +40,6 @@ class NotHumanoidError(BadInputError):
         super().__init__(message)
         self.part = part
 
+    def __reduce__(self):  # pickled with its part (the CLI rigs in two processes)
+        return type(self), (str(self), self.part)
+

@@ -71,6 +71,9 @@ class PolygonMesh:
 #: Who placed a marker (:attr:`Markers.sources`).
 USER, AUTO = "user", "auto"
 
+#: Fewest markers that make a skeleton (one bone).
+MIN_MARKERS = 2
+
 
 @dataclass(frozen=True)
 class Markers:
@@ -210,3 +213,50 @@ class RigReport:
             "timings_s": {k: round(v, 4) for k, v in self.timings.items()},
             "warnings": self.warnings,
         }
+
+
+@dataclass(frozen=True)
+class MeshRig:
+    """What :func:`~kinskel_usd.pipeline.rig.rig_mesh` returns (plain data: the USD side
+    takes it without importing the stages).
+
+    Attributes
+    ----------
+    skeleton : Skeleton
+        Joint names are the markers' names made valid, unique USD identifiers.
+    marker_names : tuple of str
+        The markers' own names, in skeleton order.
+    weights : SkinWeights
+        Per input point.
+    report : RigReport
+    surface : Surface
+        The cleaned body surface the weights were computed on (normalised units).
+    surface_weights : SkinWeights
+        Per surface vertex, joints in skeleton order.
+    markers : Markers
+        The markers the rig was made from: the given ones and any proposed.
+    """
+
+    skeleton: Skeleton
+    marker_names: tuple
+    weights: SkinWeights
+    report: RigReport
+    surface: object = None
+    surface_weights: SkinWeights = None
+    markers: Markers = None
+
+    def carried_weights(self, points, max_influences=4):
+        """Weights for other points (clothes, eyes, hair cards), from the closest point of
+        the body's surface (see :func:`~kinskel_usd.geometry.skinning.carried_weights`).
+
+        Parameters
+        ----------
+        points : (n, 3) float64 ndarray
+            In the same space and units as the body mesh.
+        """
+        from .geometry.skinning import carried_weights
+
+        return SkinWeights(*carried_weights(
+            self.surface.vertices, self.surface.triangles, self.surface_weights.indices,
+            self.surface_weights.weights, self.surface.to_normalised(points),
+            len(self.skeleton.names), max_influences=max_influences))

@@ -61,9 +61,14 @@ def add_proposal_arguments(parser, *, propose=True):
 
 
 def run(args):
-    from ..api import rig_file
+    from .. import two_processes
     from ..options import axis_vector
     from .progress import progress_for
+
+    if two_processes.can_fork():
+        rig_file = two_processes.rig_file
+    else:
+        from ..api import rig_file
 
     with progress_for(args) as progress:
         result = rig_file(args.input, args.output, markers=args.markers, mesh=args.mesh,

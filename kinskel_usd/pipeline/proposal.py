@@ -16,7 +16,7 @@ from .. import naming
 from ..errors import BadInputError, NotHumanoidError
 from ..geometry.clicking import markers_seen_from
 from ..geometry.proposal import PROPOSED, propose_joints
-from ..model import AUTO, Markers
+from ..model import AUTO, MIN_MARKERS, Markers
 
 #: The proposed joints' names (CMU / MakeHuman), in :data:`~kinskel_usd.geometry.proposal.PROPOSED` order.
 PROPOSED_NAMES = ("Hips", "Spine", "Spine1", "Neck", "Head") + tuple(
@@ -33,8 +33,6 @@ LOW_CONFIDENCE = 0.5
 #: click them. (Measured: only the robot, its head, arms and legs at 0.00, has any among the
 #: 11 bodies in five facings; every other proposal is 0.31 or more.)
 NOT_FOUND = 0.05
-#: Fewest markers that make a skeleton (one bone).
-MIN_MARKERS = 2
 
 
 def complete_markers(mesh, surface, given, up, *, options):

@@ -47,7 +47,7 @@ from ..geometry.skeleton_graph import (cluster_links, connect_components, joint_
                                        joint_tree, root_joint)
 from ..geometry.skinning import carried_weights, parts_follow_one_bone, rigid_weights
 from ..geometry.surface import is_closed, prepare_surface
-from ..model import AUTO, Markers, PolygonMesh, RigReport, Skeleton, SkinWeights
+from ..model import AUTO, Markers, MeshRig, PolygonMesh, RigReport, Skeleton, SkinWeights
 from ..options import RigOptions
 from ..skeleton_tree import reindexed, topological_order
 from .proposal import complete_markers, marker_roles
@@ -83,50 +83,6 @@ class JointTree:
     root: int
     parents: np.ndarray
     order: np.ndarray
-
-
-@dataclass(frozen=True)
-class MeshRig:
-    """What :func:`rig_mesh` returns.
-
-    Attributes
-    ----------
-    skeleton : Skeleton
-        Joint names are the markers' names made valid, unique USD identifiers.
-    marker_names : tuple of str
-        The markers' own names, in skeleton order.
-    weights : SkinWeights
-        Per input point.
-    report : RigReport
-    surface : Surface
-        The cleaned body surface the weights were computed on (normalised units).
-    surface_weights : SkinWeights
-        Per surface vertex, joints in skeleton order.
-    markers : Markers
-        The markers the rig was made from: the given ones and any proposed.
-    """
-
-    skeleton: Skeleton
-    marker_names: tuple
-    weights: SkinWeights
-    report: RigReport
-    surface: object = None
-    surface_weights: SkinWeights = None
-    markers: Markers = None
-
-    def carried_weights(self, points, max_influences=4):
-        """Weights for other points (clothes, eyes, hair cards), from the closest point of
-        the body's surface (see :func:`~kinskel_usd.geometry.skinning.carried_weights`).
-
-        Parameters
-        ----------
-        points : (n, 3) float64 ndarray
-            In the same space and units as the body mesh.
-        """
-        return SkinWeights(*carried_weights(
-            self.surface.vertices, self.surface.triangles, self.surface_weights.indices,
-            self.surface_weights.weights, self.surface.to_normalised(points),
-            len(self.skeleton.names), max_influences=max_influences))
 
 
 def intake(mesh, *, options):

@@ -72,7 +72,7 @@ def joined(polygons, name):
 
 
 def write_character_rig(stage, body, rig, parts=None):
-    """Author ``rig`` (a :class:`~kinskel_usd.pipeline.rig.MeshRig`) for the body and every
+    """Author ``rig`` (a :class:`~kinskel_usd.model.MeshRig`) for the body and every
     other mesh of its character. ``parts``: the meshes the rig was made on, the body first
     (:func:`body_parts`), which take their own rows of its weights; the others take the
     weights of the body's closest point. Returns ``(RigPaths, bound prims, skipped prims)``."""
