@@ -231,8 +231,9 @@ def _propose(vertices, triangles, up, front, known, grid_offset):
         put("hand", side, wrist)
     hips = 0.5 * (positions[slot[("thigh", LEFT)]] + positions[slot[("thigh", RIGHT)]])
     pelvis = put("pelvis", CENTRE, hips + PELVIS_RISE * height * up)
-    for k, share in zip((1, 2), SPINE_SHARES):
+    for k, share in zip((1, 2), SPINE_SHARES):  # as sure as the neck they are taken from
         positions[k] = known.get(k, pelvis + share * (neck - pelvis))
+        feature[k] = 1.0 if k in known else feature[slot[("neck", CENTRE)]]
     across = across_the_body(ends.left, standing)
     for k, (role, side) in enumerate(PROPOSED):
         if side == CENTRE and k not in known:  # on the midplane through the hips
@@ -371,17 +372,22 @@ def _neck(volume, crown, height, axes, rays):
     width = np.array([volume.chord(crown.points[k], axes.left) for k in along])
     shoulders = np.flatnonzero(width > SHOULDER_WIDENING * np.minimum.accumulate(width))
     end = int(shoulders[0]) if len(shoulders) else len(along)
-    # the voxels are too coarse for the neck (a few cells across, ties up to the chin):
-    # its width and depth are taken on the surface itself
-    def chord(point, direction):  # on the surface; in voxels where the point is outside it
-        return rays.chord(point, direction) or volume.chord(point, direction)
-
-    section = np.array([np.sqrt(chord(crown.points[k], axes.left)
-                                * chord(crown.points[k], axes.front)) for k in along[:end]])
     if end < 3:
         return float(crown.arc[along[0]]), None, 0.0
-    widest = int(np.argmax(section))
-    narrowest = widest + int(np.argmin(section[widest:]))
+    # voxels are too coarse for the neck (a few cells across, ties up to the chin): it is
+    # measured on the surface (parts a cell apart as one), at the points inside it; voxel
+    # chords, wider, are used alone where few are (a hole), never mixed in (RobotExpressive)
+    chords = np.array([[rays.chord(crown.points[k], d, bridge=volume.cell) or np.nan
+                        for d in (axes.left, axes.front)] for k in along[:end]])
+    inside = np.flatnonzero(np.isfinite(chords).all(axis=1))
+    if len(inside) < 3:
+        chords = np.array([[volume.chord(crown.points[k], d) for d in (axes.left, axes.front)]
+                           for k in along[:end]])
+        inside = np.arange(end)
+    section = np.sqrt(chords[:, 0] * chords[:, 1])
+    widest = inside[np.argmax(section[inside])]
+    after = inside[inside >= widest]
+    narrowest = int(after[np.argmin(section[after])])
     quality = float(np.clip(5.0 * (1.0 - section[narrowest] / section[widest]), 0.0, 1.0))
     return (float(crown.arc[along[narrowest]]),
             float(crown.arc[along[end]]) if len(shoulders) else None, quality)

@@ -103,27 +103,42 @@ class RayCaster:
         hits, entering = self.crossings(origin, direction)
         if not outward:
             entering = ~entering
-        spans, depth, start = [], 0, None
-        for at, enters in zip(hits, entering):
-            if enters:
-                if depth == 0:
-                    start = at
-                depth += 1
-            elif depth > 0:
-                depth -= 1
-                if depth == 0:
-                    spans.append((float(start), float(at)))
-        return spans
+        return _stretches(hits, entering)
 
-    def chord(self, point, direction):
-        """Length of the surface's chord through ``point`` along unit ``direction``: from
-        the first crossing behind it to the first ahead; None when the line leaves the
-        surface on one side only or not at all (the point lies outside)."""
-        ahead = self.crossings(point, direction)[0]
-        behind = self.crossings(point, -np.asarray(direction, dtype=np.float64))[0]
-        if not len(ahead) or not len(behind):
-            return None
-        return float(ahead[0] + behind[0])
+    def chord(self, point, direction, *, bridge=0.0):
+        """Length of the surface's chord through ``point`` along unit ``direction``: the
+        stretch of the line inside the body that holds the point, parts inside parts
+        counted as one and parts less than ``bridge`` apart too (RobotExpressive's face
+        plate and head: the plate's own chord would be a tenth of the head's); None where
+        no stretch holds the point (it lies outside)."""
+        direction = np.asarray(direction, dtype=np.float64)
+        ahead, entering_ahead = self.crossings(point, direction)
+        behind, entering_behind = self.crossings(point, -direction)
+        line = np.concatenate([-behind[::-1], ahead])  # along direction, through the point
+        stretches = _stretches(line, np.concatenate([~entering_behind[::-1], entering_ahead]))
+        merged = []
+        for start, end in stretches:
+            if merged and start - merged[-1][1] < bridge:
+                merged[-1][1] = end
+            else:
+                merged.append([start, end])
+        return next((end - start for start, end in merged if start <= 0 <= end), None)
+
+
+def _stretches(hits, entering):
+    """``(start, end)`` of the stretches inside, from ascending crossings counted in and out
+    (an exit with nothing entered is ignored)."""
+    spans, depth, start = [], 0, None
+    for at, enters in zip(hits, entering):
+        if enters:
+            if depth == 0:
+                start = at
+            depth += 1
+        elif depth > 0:
+            depth -= 1
+            if depth == 0:
+                spans.append((float(start), float(at)))
+    return spans
 
 
 class SurfacePatches:

@@ -70,6 +70,34 @@ def test_chords_are_measured_on_the_surface():
     assert rays.chord(np.array([0.0, 0, 0.5]), np.array([1.0, 0, 0])) is None
 
 
+def _boxes(*centres, size=1.0):
+    parts = [trimesh.creation.box(extents=(size, size, size)) for _ in centres]
+    for part, centre in zip(parts, centres):
+        part.apply_translation(centre)
+    joined = trimesh.util.concatenate(parts)
+    return np.asarray(joined.vertices), np.asarray(joined.faces)
+
+
+def test_a_chord_spans_parts_inside_parts_and_parts_a_bridge_apart():
+    across = np.array([1.0, 0, 0])
+    # a small box inside a big one: the big one's chord, not the small one's
+    big = trimesh.creation.box(extents=(4.0, 4.0, 4.0))
+    small = trimesh.creation.box(extents=(1.0, 1.0, 1.0))
+    nested = trimesh.util.concatenate([big, small])
+    rays = RayCaster(nested.vertices, nested.faces)
+    assert abs(rays.chord(np.zeros(3), across) - 4.0) < 1e-9
+    # two boxes 0.05 apart (a face plate before a head): one chord with a bridge wider
+    # than the gap, the box's own without
+    vertices, triangles = _boxes([0.0, 0, 0], [1.05, 0, 0])
+    rays = RayCaster(vertices, triangles)
+    assert abs(rays.chord(np.zeros(3), across, bridge=0.1) - 2.05) < 1e-9
+    assert abs(rays.chord(np.zeros(3), across) - 1.0) < 1e-9
+    assert abs(rays.chord(np.zeros(3), across, bridge=0.01) - 1.0) < 1e-9
+    # in the gap itself: outside, unless bridged
+    assert rays.chord(np.array([0.525, 0, 0]), across) is None
+    assert abs(rays.chord(np.array([0.525, 0, 0]), across, bridge=0.1) - 2.05) < 1e-9
+
+
 def test_patches_hold_every_triangle_near_a_point():
     from kinskel_usd.geometry.rays import SurfacePatches
 

@@ -23,7 +23,7 @@ from realdata import BODIES, CMU_PARENTS, LIMBS, SPINE, TRUNK, body, character
 NONE = Markers((), np.zeros((0, 3)))
 #: body -> (limbs mean, limbs worst, trunk mean) measured, % of height
 MEASURED = {
-    "mh_base_neutral": (1.17, 1.98, 1.22), "mh_male_young_average": (1.35, 2.63, 1.86),
+    "mh_base_neutral": (1.17, 1.98, 1.40), "mh_male_young_average": (1.35, 2.63, 1.86),
     "mh_female_young_average": (0.81, 2.34, 1.43), "mh_female_young_athletic": (0.79, 1.65, 1.36),
     "cesium_man": (2.10, 4.38, 2.51), "rigged_figure": (2.60, 3.65, 3.54),
     "quaternius_male": (1.35, 2.10, 2.82), "generated": (1.02, 1.67, 1.39),
@@ -162,6 +162,21 @@ def test_the_robot_is_refused_naming_what_was_not_found_and_rigged_once_those_ar
     assert all(error[n] <= 1.0 for n in ("Neck", "Head", "LeftArm", "RightArm", "LeftHand",
                                          "RightHand")), error
     assert np.mean([e for n, e in error.items() if n in LIMBS]) <= 2.5, error
+
+
+@pytest.mark.parametrize("facing, z_up", [(90, False), (180, False), (270, False), (90, True)])
+def test_the_robot_neck_is_not_found_facing_any_way(facing, z_up):
+    # its crown lies outside its head's parts, and its face plate is a part of its own a
+    # fraction of a voxel in front of the head: measured in voxels at the crown and on the
+    # plate alone below it, the head had seemed to narrow into a neck, taken with full
+    # confidence 30 % of the height off (facing +Z, +X and on a Z-up stage)
+    from kinskel_usd.errors import NotHumanoidError
+
+    mesh, truth = _subject("robot_expressive")
+    with pytest.raises(NotHumanoidError) as refused:
+        _rig(mesh, truth, _turn(facing, z_up))
+    lost = str(refused.value).split("cannot propose markers for ")[1].split(": not found")[0]
+    assert {"Neck", "Head"} <= set(lost.split(", ")), str(refused.value)
 
 
 def test_knees_given_stay_where_the_user_put_them_and_the_rest_is_no_worse():
