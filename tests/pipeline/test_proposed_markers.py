@@ -103,6 +103,22 @@ def test_any_facing_and_a_z_up_stage_give_the_same_rig(name, facing, z_up):
     assert mean <= limit_mean + 0.5 and worst <= limit_worst + 1.4 and trunk <= limit_trunk + 0.8
 
 
+@pytest.mark.parametrize("gap", [0.0, 0.02])
+@pytest.mark.parametrize("arm_angle", [0.0, 45.0])
+def test_a_mannequin_of_separate_segments_is_rigged_from_proposals_alone(gap, arm_angle):
+    # 16 closed segments, touching or 2 cm apart: the voxels close the gaps into one body.
+    # Measured: limbs 0.53-0.99 %, worst 1.38-2.31 %, trunk 1.33-1.73 % (its hips 2.9-3.6 %)
+    from kinskel_usd.geometry.sample_characters import make_segmented_mannequin
+    from kinskel_usd.sample import marked_body
+
+    mesh, _, truth = marked_body(make_segmented_mannequin(arm_angle=arm_angle, gap=gap),
+                                 "mannequin")
+    result, error, parents, _ = _rig(mesh, truth)
+    assert parents == {n: CMU_PARENTS[n] for n in PROPOSED_NAMES}
+    mean, worst, trunk = _figures(error)
+    assert mean <= 1.3 and worst <= 2.6 and trunk <= 2.2, {n: round(e, 2) for n, e in error.items()}
+
+
 @pytest.mark.parametrize("arm_angle", [0.0, 45.0])
 def test_a_skirt_hiding_the_crotch_gets_hips_from_proportion_and_named_as_unsure(arm_angle):
     # the legs' paths meet in the skirt's solid and the first surface over the floor is its
