@@ -6,9 +6,11 @@
 One MakeHuman body (mh_base_neutral, 13k vertices) subdivided once, twice and three times
 (each time every triangle into four, then one light Taubin smoothing step), its true
 joints clicked from the front as markers; each size imported to USD and rigged by the
-whole `kinskel rig` command in a fresh process. Per size: wall time (median of the runs),
-peak memory (of the command's two processes, usd-core's and the stages', added), and the
-joints' distance from the 13k rig's and from the body's ground truth, % of height. ``--stages`` prints the rig's time per stage too.
+whole `kinskel rig` command in a fresh process, the sizes taken in turn run by run. Per
+size: wall time (median of the runs, and as a multiple of the first size's), peak memory
+(of the command's two processes, usd-core's and the stages', added), and the joints'
+distance from the first size's rig and from the body's ground truth, % of height.
+``--stages`` prints the rig's time per stage too.
 ``--input``: the asset's format (default usdc, the binary one a pipeline keeps scans in;
 usda, text, takes 1.3 s more to open at 856k).
 
@@ -81,47 +83,58 @@ def main():
     markers = clicked_markers(points, triangles, truth, front)
     (folder / "markers.json").write_text(json.dumps({k: v.tolist() for k, v in markers.items()}))
     height = np.ptp(points[:, 1])
-    first = None
-    print(f"{'size':>6s} {'vertices':>9s} {'wall s':>8s} {'peak MiB':>9s} {'vs 13k':>8s} "
-          f"{'vs truth':>9s}  stages")
-    for label in args.sizes.split(","):
-        p, t = subdivided(points, triangles, SIZES[label])
-        obj, asset = folder / f"{label}.obj", folder / f"{label}.{args.input}"
-        write_obj(obj, p, t)
+    labels = args.sizes.split(",")
+    counts, assets = {}, {}
+    for label in labels:
+        mesh = subdivided(points, triangles, SIZES[label])
+        counts[label] = len(mesh[0])
+        obj, assets[label] = folder / f"{label}.obj", folder / f"{label}.{args.input}"
+        write_obj(obj, *mesh)
+        del mesh  # a process started from this one starts with its memory as its peak
         subprocess.run([sys.executable, "-m", "kinskel_usd", "--quiet", "import", str(obj),
                         "--markers", str(folder / "markers.json"), "--up-axis", "Y",
-                        "--meters-per-unit", "0.1", "-o", str(asset), "--overwrite"],
+                        "--meters-per-unit", "0.1", "-o", str(assets[label]), "--overwrite"],
                        check=True, cwd=ROOT)
-        times, peaks, skeletor, contraction = [], [], [], []
-        for _ in range(args.runs):
+    # run by run, every size in turn: a shared machine's load then weighs on all sizes alike
+    times, peaks, skeletor, contraction = ({label: [] for label in labels} for _ in range(4))
+    for _ in range(args.runs):
+        for label in labels:
             report = folder / f"{label}.json"
-            seconds, peak = run(["--quiet", "rig", str(asset), "-o", str(folder / f"{label}_rig.usdc"),
-                                 "--report", str(report), "--no-cache"])
-            times.append(seconds)
+            seconds, peak = run(["--quiet", "rig", str(assets[label]), "-o",
+                                 str(folder / f"{label}_rig.usdc"), "--report", str(report),
+                                 "--no-cache"])
+            times[label].append(seconds)
             done = json.loads(report.read_text())
             # the command rigs in two processes (usd-core's and the stages'): both at once
-            peaks.append(sum(done["peak_memory_mib"].values()) if "peak_memory_mib" in done
-                         else peak)
-            contraction.append(done["timings_s"]["contract"])
+            peaks[label].append(sum(done["peak_memory_mib"].values())
+                                if "peak_memory_mib" in done else peak)
+            contraction[label].append(done["timings_s"]["contract"])
             if args.skeletor:
-                skeletor.append(skeletor_contraction(args.skeletor, obj))
-        done = json.loads(report.read_text())
+                skeletor[label].append(skeletor_contraction(args.skeletor, folder / f"{label}.obj"))
+    print(f"{'size':>6s} {'vertices':>9s} {'wall s':>8s} {'x first':>8s} {'peak MiB':>9s} "
+          f"{'vs first':>9s} {'vs truth':>9s}  stages")
+    first = None
+    for label in labels:
+        done = json.loads((folder / f"{label}.json").read_text())
         joints = {j["marker"]: np.array(j["position"]) for j in done["joints"]}
-        first = first or joints
-        apart = max(np.linalg.norm(joints[n] - first[n]) for n in joints) / height
+        first = first or (joints, statistics.median(times[label]))
+        apart = max(np.linalg.norm(joints[n] - first[0][n]) for n in joints) / height
         wrong = np.mean([np.linalg.norm(joints[n] - truth[n]) for n in joints]) / height
         stages = " ".join(f"{k} {v:.2f}" for k, v in done["timings_s"].items()) if args.stages else ""
         if args.stages:
-            worst = sorted(joints, key=lambda n: -np.linalg.norm(joints[n] - first[n]))[:3]
-            stages += " | farthest from 13k: " + ", ".join(
-                f"{n} {100 * np.linalg.norm(joints[n] - first[n]) / height:.2f}%" for n in worst)
-        if skeletor:
-            theirs = statistics.median(skeletor)
-            stages = (f"skeletor contraction {theirs:.2f} s = "
-                      f"{theirs / statistics.median(times):.1f}x kinskel's command, "
-                      f"{theirs / statistics.median(contraction):.1f}x its contraction  " + stages)
-        print(f"{label:>6s} {len(p):9d} {statistics.median(times):8.2f} {max(peaks):9.0f} "
-              f"{100 * apart:7.2f}% {100 * wrong:8.2f}%  {stages}", flush=True)
+            worst = sorted(joints, key=lambda n: -np.linalg.norm(joints[n] - first[0][n]))[:3]
+            stages += " | farthest from the first: " + ", ".join(
+                f"{n} {100 * np.linalg.norm(joints[n] - first[0][n]) / height:.2f}%" for n in worst)
+        wall = statistics.median(times[label])
+        if skeletor[label]:
+            theirs = statistics.median(skeletor[label])
+            stages = (f"skeletor contraction {theirs:.2f} s = {theirs / wall:.1f}x kinskel's "
+                      f"command, {theirs / statistics.median(contraction[label]):.1f}x its "
+                      "contraction  " + stages)
+        print(f"{label:>6s} {counts[label]:9d} {wall:8.2f} {wall / first[1]:7.1f}x "
+              f"{max(peaks[label]):9.0f} {100 * apart:8.2f}% {100 * wrong:8.2f}%  {stages}",
+              flush=True)
+        print(f"{'':>16s} runs: " + " ".join(f"{t:.2f}" for t in times[label]), flush=True)
 
 
 #: Run by the skeletor Python: its mesh clean-up, then its contraction, timed alone.
