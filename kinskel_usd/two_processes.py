@@ -95,10 +95,17 @@ def _usd_side(channel, input_path, output_path, markers, mesh, options, overwrit
 
 
 def _peak_mib():
-    """This process's peak resident memory, MiB (the report has both processes')."""
-    import resource
+    """This process's peak resident memory, MiB (the report has both processes'): Linux's
+    ``VmHWM``, not ``ru_maxrss``, which keeps the peak of the process that started this
+    one (a benchmark holding the scans it made)."""
+    try:
+        with open("/proc/self/status") as status:
+            line = next(line for line in status if line.startswith("VmHWM:"))
+        return round(int(line.split()[1]) / 1024, 1)
+    except (OSError, StopIteration, ValueError):
+        import resource
 
-    return round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1)
+        return round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1)
 
 
 def _warn_again(caught):
