@@ -89,6 +89,8 @@ def complete_markers(mesh, surface, given, up, *, options):
     names = [PROPOSED_NAMES[k] for k in missing]
     confidence = proposal.confidence[missing]
     lost = [n for n, c in zip(names, confidence) if c < NOT_FOUND]
+    if "Neck" in lost:  # the spine is taken from the neck: clicking the neck is enough
+        lost = [n for n in lost if n not in ("Spine", "Spine1")]
     if lost:
         raise NotHumanoidError(
             f"{mesh.name}: cannot propose markers for {', '.join(lost)}: not found on the "

@@ -165,6 +165,7 @@ def test_the_robot_is_refused_naming_what_was_not_found_and_rigged_once_those_ar
     assert "\n" not in message and "--markers FILE.json --propose missing" in message
     lost = message.split("cannot propose markers for ")[1].split(": not found")[0].split(", ")
     assert {"Neck", "Head", "LeftArm", "RightArm"} <= set(lost) <= set(PROPOSED_NAMES), message
+    assert "Spine" not in lost and "Spine1" not in lost  # taken from the neck, once clicked
     # clicked (those its rig has: no toes), the rest is proposed around them: measured
     # limbs 1.30 % mean, trunk 4.2 % (its hips and spine, in a pelvis a sixth of the height)
     triangles = mesh.face_indices.reshape(-1, 3)
