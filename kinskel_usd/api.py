@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import time
 import warnings
+from dataclasses import dataclass
 from pathlib import Path
 
 from .errors import BadInputError, NotHumanoidError
@@ -62,33 +63,20 @@ def rig(stage, *, markers=None, mesh=None, options=None, progress=None, up=None)
     return rig_result(body, result, written, caught)
 
 
+@dataclass
 class Body:
-    """What a rig reads from a stage: the body's prims (``prim``, ``parts``, kept where the
-    stage is) and the plain data the stages take (``polygons``, ``markers``, ``up``)."""
+    """What a rig reads from a stage (:func:`read_body`): the body's prims (``prim``,
+    ``parts``, kept where the stage is) and the plain data the stages take (``polygons``,
+    ``markers``, ``up``)."""
 
-    def __init__(self, stage, markers, mesh, options, up):
-        from .usd.character import body_parts, joined
-        from .usd.read import ONLY_MESH, choose_mesh, read_markers, stage_name, up_vector
-        from .usd.write import skel_root_path
-
-        self.name = stage_name(stage)
-        self.prim, self.choice = choose_mesh(stage, mesh)
-        if mesh is None and self.choice != ONLY_MESH:
-            warnings.warn(f"body mesh: <{self.prim.GetPath()}>, {self.choice}")
-        skel_root_path(self.prim)  # a mesh no SkelRoot can hold fails before any work
-        self.parts = body_parts(stage, self.prim)
-        self.polygons = (self.parts[0][1] if len(self.parts) == 1 else
-                         joined([part for _, part in self.parts], str(self.prim.GetPath())))
-        if len(self.parts) > 1:
-            warnings.warn(f"the body is made of {len(self.parts)} meshes (<{self.prim.GetPath()}> "
-                          "holds less than half their surface): rigged as one")
-        self.markers = _markers(markers) if markers is not None else read_markers(stage)
-        if (options or RigOptions()).propose == "never" and len(self.markers) < MIN_MARKERS:
-            raise BadInputError(f"{self.name}: {len(self.markers)} joint marker(s) found; a "
-                                f"skeleton needs at least {MIN_MARKERS} (add marker prims or "
-                                "pass --markers FILE.json)")
-        self.up = up_vector(stage) if up is None else up
-        self.read_time = 0.0
+    name: str
+    prim: object
+    choice: str
+    parts: list
+    polygons: object
+    markers: Markers
+    up: object
+    read_time: float = 0.0
 
     def plain(self):
         """What the stages need, with no usd-core object in it (to hand to another process)."""
@@ -98,7 +86,28 @@ class Body:
 
 def read_body(stage, *, markers=None, mesh=None, options=None, up=None):
     """The :class:`Body` of a stage to rig (see :func:`rig` for the arguments)."""
-    return Body(stage, markers, mesh, options, up)
+    from .usd.character import body_parts, joined
+    from .usd.read import ONLY_MESH, choose_mesh, read_markers, stage_name, up_vector
+    from .usd.write import skel_root_path
+
+    name = stage_name(stage)
+    prim, choice = choose_mesh(stage, mesh)
+    if mesh is None and choice != ONLY_MESH:
+        warnings.warn(f"body mesh: <{prim.GetPath()}>, {choice}")
+    skel_root_path(prim)  # a mesh no SkelRoot can hold fails before any work
+    parts = body_parts(stage, prim)
+    polygons = (parts[0][1] if len(parts) == 1 else
+                joined([part for _, part in parts], str(prim.GetPath())))
+    if len(parts) > 1:
+        warnings.warn(f"the body is made of {len(parts)} meshes (<{prim.GetPath()}> holds "
+                      "less than half their surface): rigged as one")
+    found = _markers(markers) if markers is not None else read_markers(stage)
+    if (options or RigOptions()).propose == "never" and len(found) < MIN_MARKERS:
+        raise BadInputError(f"{name}: {len(found)} joint marker(s) found; a skeleton needs "
+                            f"at least {MIN_MARKERS} (add marker prims or pass "
+                            "--markers FILE.json)")
+    return Body(name, prim, choice, parts, polygons, found,
+                up_vector(stage) if up is None else up)
 
 
 def rig_body(body, *, options=None, progress=None):

@@ -42,4 +42,3 @@ class NotHumanoidError(BadInputError):
 
     def __reduce__(self):  # pickled with its part (the CLI rigs in two processes)
         return type(self), (str(self), self.part)
-

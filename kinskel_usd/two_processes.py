@@ -56,8 +56,9 @@ def rig_file(input_path, output_path, *, markers=None, mesh=None, report_path=No
             result = rig_body(body, options=options, progress=progress)
         if progress:
             progress(1, 1, f"writing {Path(output_path).name}")
-        usd.send((result, [(str(w.message), w.category) for w in caught]))
-        _warn_again([(str(w.message), w.category) for w in caught])
+        rig_warnings = [(str(w.message), w.category) for w in caught]
+        usd.send((result, rig_warnings))
+        _warn_again(rig_warnings)
         done, written_warnings = usd.receive()
         _warn_again(written_warnings)
         done.report["peak_memory_mib"] = {"stages": _peak_mib(),
