@@ -15,10 +15,10 @@ From the extremities and medial limb paths (:mod:`~kinskel_usd.geometry.limbs`):
   between the crown and the trunk, the neck joint (its root) just above the shoulders;
 - **pelvis and spine**: between the hips and the neck, on the midline.
 
-The shares are human proportions (Drillis and Contini's segment lengths, checked on the
-8 humanoids with ground truth, from 5 sources); they hold for any size, and the landmarks
-they are taken between come from the body, so long or short limbs keep their own lengths. Joints the caller already
-knows (markers a person clicked) replace the proposal and the shares are taken from them.
+The shares are human proportions (Drillis and Contini's segment lengths, checked on the 8
+humanoids with ground truth, from 5 sources) between landmarks of the body itself, so long
+or short limbs keep their own lengths. Joints the caller knows (markers a person clicked)
+replace the proposal and the shares are taken from them.
 """
 from __future__ import annotations
 
@@ -165,8 +165,7 @@ def propose_joints(vertices, triangles, up, *, front=None, known=None, grid_offs
 def _propose(vertices, triangles, up, front, known, grid_offset):
     """:func:`propose_joints` on a body laid along the voxel grid."""
     volume = BodyVolume(vertices, triangles, up, offset=grid_offset)
-    sides = _known_sides(known)
-    ends = find_extremities(volume, up, front=front, sides=sides)
+    ends = find_extremities(volume, up, front=front, sides=_known_sides(known))
     _, medial = volume.distances(ends.centre, medial=True)
     height = volume.height
     slot = {entry: k for k, entry in enumerate(PROPOSED) if entry[0] != "spine"}
@@ -285,8 +284,7 @@ def _line(points):
 def _closest_between(a, b):
     """The middle of the shortest segment between two (non-parallel) lines."""
     (p, u), (q, v) = a, b
-    w = p - q
-    uv = u @ v
+    w, uv = p - q, u @ v
     s = (uv * (v @ w) - (u @ w)) / (1.0 - uv * uv)
     t = ((v @ w) - uv * (u @ w)) / (1.0 - uv * uv)
     return 0.5 * ((p + s * u) + (q + t * v))

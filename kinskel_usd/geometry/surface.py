@@ -229,3 +229,34 @@ def mesh_parts(vertices, triangles, edges=None):
     n = len(vertices)
     graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
     return connected_components(graph, directed=False)[1].astype(np.int64)
+
+
+def capped(vertices, triangles, *, within=None):
+    """``(vertices, triangles)`` with every hole closed by a fan of triangles from the
+    middle of its rim, facing the way the rim's triangles face (a scan's open crown or
+    soles, which would let the outside into a solid made of the surface); a closed surface
+    comes back as it is. ``within``: ``(v,)`` bool, only holes whose rims lie there."""
+    triangles = np.asarray(triangles, dtype=np.int64)
+    edges, uses = edge_uses(triangles)
+    uses = uses if within is None else np.where(within[edges].all(axis=1), uses, 2)
+    if (uses != 1).all():
+        return vertices, triangles
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    n = len(vertices)
+    directed = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
+    rim = edges[uses == 1]
+    directed = directed[np.isin(directed.min(axis=1) * n + directed.max(axis=1),
+                                rim[:, 0] * n + rim[:, 1])]
+    graph = coo_matrix((np.ones(len(rim)), (rim[:, 0], rim[:, 1])), shape=(n, n))
+    hole = connected_components(graph, directed=False)[1]
+    on_rim = np.unique(rim)
+    holes, which = np.unique(hole[on_rim], return_inverse=True)
+    middles = np.zeros((len(holes), 3))
+    np.add.at(middles, which, np.asarray(vertices, dtype=np.float64)[on_rim])
+    middles /= np.bincount(which)[:, None]
+    number = np.full(n, -1, dtype=np.int64)
+    number[on_rim] = n + which
+    fans = np.column_stack([directed[:, 1], directed[:, 0], number[directed[:, 0]]])
+    return np.vstack([vertices, middles]), np.vstack([triangles, fans])

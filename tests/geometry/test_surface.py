@@ -68,3 +68,23 @@ def test_triangles_pass_through_triangulation_as_they_are():
     triangles, face = triangulate(np.r_[np.full(39, 3), 4], np.r_[indices[:117], 7, 8, 9, 10])
     assert (triangles[:39] == indices[:117].reshape(-1, 3)).all()
     assert triangles[39:].tolist() == [[7, 8, 9], [7, 9, 10]] and face[39:].tolist() == [39, 39]
+
+
+def test_holes_are_capped_facing_the_way_their_rims_face():
+    import trimesh
+
+    from kinskel_usd.geometry.surface import capped, edge_uses, enclosed_volume
+
+    sphere = trimesh.creation.icosphere(subdivisions=3)
+    vertices, triangles = np.asarray(sphere.vertices), np.asarray(sphere.faces)
+    height = vertices[triangles].mean(axis=1)[:, 2]
+    open_both_ends = triangles[(height < 0.8) & (height > -0.8)]
+    closed_vertices, closed_triangles = capped(vertices, open_both_ends)
+    assert len(closed_vertices) == len(vertices) + 2  # one middle per hole
+    assert (edge_uses(closed_triangles)[1] == 2).all()
+    # facing out as the rest: the volume is positive and near the sphere's
+    volume = enclosed_volume(closed_vertices, closed_triangles)
+    assert 0.9 * enclosed_volume(vertices, triangles) < volume < enclosed_volume(vertices, triangles)
+    # a closed surface comes back as it was
+    same_vertices, same_triangles = capped(vertices, triangles)
+    assert same_vertices is vertices and np.array_equal(same_triangles, triangles)

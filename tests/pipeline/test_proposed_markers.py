@@ -103,6 +103,26 @@ def test_any_facing_and_a_z_up_stage_give_the_same_rig(name, facing, z_up):
     assert mean <= limit_mean + 0.5 and worst <= limit_worst + 1.4 and trunk <= limit_trunk + 0.8
 
 
+@pytest.mark.parametrize("name", ["mh_base_neutral", "mh_female_young_average"])
+def test_a_body_with_its_crown_open_is_rigged_from_proposals_alone(name):
+    # a scan without the top of its head: the triangles over 94 % of the height removed.
+    # Its holes are capped before the body is made a solid: the outside had flowed in
+    # through the crown, and the female was refused (no neck found). Measured: limbs
+    # 1.35 / 0.75 %, trunk 1.54 / 1.58 %
+    mesh, truth = _subject(name)
+    triangles = mesh.face_indices.reshape(-1, 3)
+    heights = mesh.points[:, 1]
+    cut = heights.max() - 0.06 * np.ptp(heights)
+    kept = triangles[mesh.points[triangles][:, :, 1].min(axis=1) <= cut]
+    crownless = PolygonMesh(mesh.points, np.full(len(kept), 3), kept.ravel(), name=name)
+    _, error, parents, _ = _rig(crownless, truth)
+    assert parents == {n: CMU_PARENTS[n] for n in PROPOSED_NAMES}
+    mean, worst, trunk = _figures(error)
+    limit_mean, limit_worst, limit_trunk = MEASURED[name]
+    assert mean <= limit_mean + 0.5 and worst <= limit_worst + 1.0 and trunk <= limit_trunk + 0.5, \
+        {n: round(e, 2) for n, e in error.items()}
+
+
 @pytest.mark.parametrize("gap", [0.0, 0.02])
 @pytest.mark.parametrize("arm_angle", [0.0, 45.0])
 def test_a_mannequin_of_separate_segments_is_rigged_from_proposals_alone(gap, arm_angle):
