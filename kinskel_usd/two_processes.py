@@ -56,7 +56,7 @@ def rig_file(input_path, output_path, *, markers=None, mesh=None, report_path=No
             result = rig_body(body, options=options, progress=progress)
         if progress:
             progress(1, 1, f"writing {Path(output_path).name}")
-        rig_warnings = [(str(w.message), w.category) for w in caught]
+        rig_warnings = _messages(caught)
         usd.send((result, rig_warnings))
         _warn_again(rig_warnings)
         done, written_warnings = usd.receive()
@@ -80,13 +80,13 @@ def _usd_side(channel, input_path, output_path, markers, mesh, options, overwrit
         warnings.simplefilter("always")
         body = read_body(stage, markers=markers, mesh=mesh, options=options, up=up)
     body.read_time = time.perf_counter() - read_started
-    read_warnings = [(str(w.message), w.category) for w in caught]
+    read_warnings = _messages(caught)
     channel.send((body.plain(), read_warnings))
     result, rig_warnings = channel.receive()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         written = author_rig(stage, body, result)
-    written_warnings = [(str(w.message), w.category) for w in caught]
+    written_warnings = _messages(caught)
     messages = [m for m, _ in read_warnings + rig_warnings + written_warnings]
     done = rig_result(body, result, written, messages)
     save_rig(stage, done, input_path, output_path, opened=opened, layer=layer,
@@ -107,6 +107,11 @@ def _peak_mib():
         import resource
 
         return round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1)
+
+
+def _messages(caught):
+    """Recorded warnings as ``(message, category)`` pairs, to pickle."""
+    return [(str(w.message), w.category) for w in caught]
 
 
 def _warn_again(caught):

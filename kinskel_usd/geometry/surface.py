@@ -231,22 +231,25 @@ def mesh_parts(vertices, triangles, edges=None):
     return connected_components(graph, directed=False)[1].astype(np.int64)
 
 
-def capped(vertices, triangles, *, within=None):
+def capped(vertices, triangles, *, largest_part_only=False):
     """``(vertices, triangles)`` with every hole closed by a fan of triangles from the
     middle of its rim, facing the way the rim's triangles face (a scan's open crown or
     soles, which would let the outside into a solid made of the surface); a closed surface
-    comes back as it is. ``within``: ``(v,)`` bool, only holes whose rims lie there."""
+    comes back as it is. ``largest_part_only``: only the holes of the connected part with
+    the most vertices (the others may be a character's own open pieces)."""
     triangles = np.asarray(triangles, dtype=np.int64)
     edges, uses = edge_uses(triangles)
-    uses = uses if within is None else np.where(within[edges].all(axis=1), uses, 2)
-    if (uses != 1).all():
+    rim = edges[uses == 1]
+    if largest_part_only and len(rim):
+        part = mesh_parts(vertices, triangles, edges)
+        rim = rim[part[rim[:, 0]] == np.bincount(part).argmax()]
+    if not len(rim):
         return vertices, triangles
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
     n = len(vertices)
     directed = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
-    rim = edges[uses == 1]
     directed = directed[np.isin(directed.min(axis=1) * n + directed.max(axis=1),
                                 rim[:, 0] * n + rim[:, 1])]
     graph = coo_matrix((np.ones(len(rim)), (rim[:, 0], rim[:, 1])), shape=(n, n))

@@ -16,7 +16,7 @@ from .. import naming
 from ..errors import BadInputError, NotHumanoidError
 from ..geometry.clicking import markers_seen_from
 from ..geometry.proposal import PROPOSED, propose_joints
-from ..geometry.surface import capped, mesh_parts
+from ..geometry.surface import capped
 from ..model import AUTO, MIN_MARKERS, Markers
 
 #: The proposed joints' names (CMU / MakeHuman), in :data:`~kinskel_usd.geometry.proposal.PROPOSED` order.
@@ -76,8 +76,7 @@ def complete_markers(mesh, surface, given, up, *, options):
         return given
     # the body's holes capped (an open crown lets the outside into its solid), the largest
     # part's only: other parts are a character's own pieces (a robot's plates)
-    part = mesh_parts(surface.vertices, surface.triangles)
-    body = capped(surface.vertices, surface.triangles, within=part == np.bincount(part).argmax())
+    body = capped(surface.vertices, surface.triangles, largest_part_only=True)
     try:
         proposal = propose_joints(*body, up,
                                   front=options.front,
