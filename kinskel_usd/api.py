@@ -86,21 +86,11 @@ class Body:
 
 def read_body(stage, *, markers=None, mesh=None, options=None, up=None):
     """The :class:`Body` of a stage to rig (see :func:`rig` for the arguments)."""
-    from .usd.character import body_parts, joined
-    from .usd.read import ONLY_MESH, choose_mesh, read_markers, stage_name, up_vector
-    from .usd.write import skel_root_path
+    from .usd.character import body_mesh
+    from .usd.read import read_markers, stage_name, up_vector
 
     name = stage_name(stage)
-    prim, choice = choose_mesh(stage, mesh)
-    if mesh is None and choice != ONLY_MESH:
-        warnings.warn(f"body mesh: <{prim.GetPath()}>, {choice}")
-    skel_root_path(prim)  # a mesh no SkelRoot can hold fails before any work
-    parts = body_parts(stage, prim)
-    polygons = (parts[0][1] if len(parts) == 1 else
-                joined([part for _, part in parts], str(prim.GetPath())))
-    if len(parts) > 1:
-        warnings.warn(f"the body is made of {len(parts)} meshes (<{prim.GetPath()}> holds "
-                      "less than half their surface): rigged as one")
+    prim, choice, parts, polygons = body_mesh(stage, mesh)
     found = _markers(markers) if markers is not None else read_markers(stage)
     if (options or RigOptions()).propose == "never" and len(found) < MIN_MARKERS:
         raise BadInputError(f"{name}: {len(found)} joint marker(s) found; a skeleton needs "

@@ -51,7 +51,7 @@ def propose_markers(stage_or_mesh, *, markers=None, mesh=None, up=None, front=No
         Among them :class:`~kinskel_usd.geometry.limbs.NotHumanoidError`, saying what was not
         found when the mesh is not a standing humanoid.
     """
-    polygons, given, up, stage = _inputs(stage_or_mesh, markers, mesh, up)
+    polygons, given, up, stage, _ = _inputs(stage_or_mesh, markers, mesh, up)
     return _proposed(polygons, given, up, front, stage)
 
 
@@ -87,16 +87,15 @@ def propose_markers_file(input_path, output_path, *, markers=None, mesh=None, up
     from .api import write_report
     from .usd.character import record_markers
     from .usd.output import output_stage, save_output
-    from .usd.read import choose_mesh
 
     started = time.perf_counter()
     stage = output_stage(input_path, output_path, overwrite=overwrite, layer=layer)
     with recorded_warnings() as caught:
-        polygons, given, up, _ = _inputs(stage, markers, mesh, up)
+        polygons, given, up, _, body = _inputs(stage, markers, mesh, up)
         found = _proposed(polygons, given, up, front, stage)
         # the stage's own marker prims stay as they are; a file's markers and the
         # proposals become prims
-        record_markers(stage, choose_mesh(stage, mesh)[0], found)
+        record_markers(stage, body, found)
     save_output(stage, input_path, output_path, layer)
     report = {"input": str(input_path), "output": str(output_path),
               "markers": [{"name": n, "position": p.tolist(), "source": s,
@@ -110,11 +109,15 @@ def propose_markers_file(input_path, output_path, *, markers=None, mesh=None, up
 
 
 def _inputs(stage_or_mesh, markers, mesh, up):
-    """``(PolygonMesh, given Markers, up, stage or None)`` from what the caller has."""
+    """``(PolygonMesh, given Markers, up, stage, body prim)`` from what the caller has (the
+    last two None for a PolygonMesh). On a stage the mesh is the one the rig is made on: the
+    body, or all the meshes of a body made of several (see ``usd.character.body_mesh``)."""
     if isinstance(stage_or_mesh, PolygonMesh):
         given = _given(markers) if markers is not None else Markers((), np.zeros((0, 3)))
-        return stage_or_mesh, given, np.asarray(up if up is not None else (0.0, 1.0, 0.0), float), None
-    from .usd.read import choose_mesh, read_markers, read_mesh, up_vector
+        return (stage_or_mesh, given, np.asarray(up if up is not None else (0.0, 1.0, 0.0), float),
+                None, None)
+    from .usd.character import body_mesh
+    from .usd.read import read_markers, up_vector
 
     stage = stage_or_mesh
     if isinstance(stage_or_mesh, (str, Path)):
@@ -123,10 +126,9 @@ def _inputs(stage_or_mesh, markers, mesh, up):
         stage = open_stage(stage_or_mesh)
     if not hasattr(stage, "GetPseudoRoot"):
         raise TypeError("propose_markers takes a Usd.Stage, a PolygonMesh or a USD file path")
-    prim, _ = choose_mesh(stage, mesh)
-    polygons, _ = read_mesh(prim)
+    prim, _, _, polygons = body_mesh(stage, mesh)
     given = _given(markers) if markers is not None else read_markers(stage)
-    return polygons, given, np.asarray(up_vector(stage) if up is None else up, float), stage
+    return polygons, given, np.asarray(up_vector(stage) if up is None else up, float), stage, prim
 
 
 def _given(markers):

@@ -10,7 +10,7 @@ import warnings
 
 import numpy as np
 
-from .read import meshes, read_mesh
+from .read import ONLY_MESH, choose_mesh, meshes, read_mesh
 from .write import skel_root_path, write_rig
 
 
@@ -58,6 +58,29 @@ def body_parts(stage, body):
     areas = [float(triangle_areas(p.points, triangulate(p.face_counts, p.face_indices)[0]).sum())
              for _, p in parts]
     return parts[:1] if areas[0] >= BODY_SHARE * sum(areas) else parts
+
+
+def body_mesh(stage, mesh=None):
+    """What a rig or a proposal is made on: ``(prim, choice, parts, polygons)``, the body
+    mesh (:func:`~kinskel_usd.usd.read.choose_mesh`) and why it was chosen, its
+    :func:`body_parts`, and their polygons as one mesh. Warns when the body was chosen
+    among several meshes or is made of several.
+
+    Raises
+    ------
+    BadInputError
+        As ``choose_mesh`` does, and for a mesh no SkelRoot can hold.
+    """
+    prim, choice = choose_mesh(stage, mesh)
+    if mesh is None and choice != ONLY_MESH:
+        warnings.warn(f"body mesh: <{prim.GetPath()}>, {choice}")
+    skel_root_path(prim)  # a mesh no SkelRoot can hold fails before any work
+    parts = body_parts(stage, prim)
+    if len(parts) == 1:
+        return prim, choice, parts, parts[0][1]
+    warnings.warn(f"the body is made of {len(parts)} meshes (<{prim.GetPath()}> holds "
+                  "less than half their surface): rigged as one")
+    return prim, choice, parts, joined([part for _, part in parts], str(prim.GetPath()))
 
 
 def joined(polygons, name):

@@ -94,15 +94,11 @@ def test_the_eyeball_follows_the_head_and_the_belt_the_hips(character):
         assert np.abs(moved - rigid).max() < 0.02, mesh  # within 2 cm of moving with that joint
 
 
-def test_a_body_split_into_meshes_rigs_as_the_whole_body_does():
-    """The sample humanoid cut across into three meshes (each under half the surface, as a
-    robot's parts are): rigged as one body, to the whole body's joints, and skinned by
-    UsdSkel in a turned pose, every part's points land where the whole mesh's do."""
-    from scipy.spatial.transform import Rotation
-
+def _split_in_three(body):
+    """The body cut across into three meshes (each under half the surface, as a robot's
+    parts are): legs, middle and top."""
     from kinskel_usd.geometry.surface import triangulate
 
-    body, markers, _ = sample_humanoid()
     triangles, _ = triangulate(body.face_counts, body.face_indices)
     height = body.points[triangles].mean(axis=1)[:, 1]
     low, high = np.quantile(height, [0.33, 0.66])
@@ -115,15 +111,41 @@ def test_a_body_split_into_meshes_rigs_as_the_whole_body_does():
         return MeshPart(name, PolygonMesh(body.points[used], np.full(keep.sum(), 3),
                                           index[triangles[keep]].ravel()))
 
+    return [part(n, k) for n, k in pieces.items()]
+
+
+def test_a_body_split_into_meshes_gets_the_whole_bodys_proposed_markers():
+    """``propose_markers`` (and so ``kinskel markers``) works on the meshes the rig is made
+    on: all three parts, not the one chosen as the body."""
+    body, _, _ = sample_humanoid()
+    stages = []
+    for parts in ([MeshPart("Body", body)], _split_in_three(body)):
+        stage = Usd.Stage.CreateInMemory()
+        build_asset(stage, "Char", parts, {}, up_axis="Y", meters_per_unit=1)
+        stages.append(stage)
+    alone = kinskel_usd.propose_markers(stages[0])
+    with pytest.warns(UserWarning, match="the body is made of 3 meshes"):
+        split = kinskel_usd.propose_markers(stages[1])
+    assert split.names == alone.names and len(alone.names) == 19
+    assert np.abs(split.positions - alone.positions).max() < 1e-6 * np.ptp(body.points[:, 1])
+
+
+def test_a_body_split_into_meshes_rigs_as_the_whole_body_does():
+    """The sample humanoid cut across into three meshes: rigged as one body, to the whole
+    body's joints, and skinned by UsdSkel in a turned pose, every part's points land where
+    the whole mesh's do."""
+    from scipy.spatial.transform import Rotation
+
+    body, markers, _ = sample_humanoid()
+    pieces = _split_in_three(body)
     whole = Usd.Stage.CreateInMemory()
     build_asset(whole, "Char", [MeshPart("Body", body)], markers, up_axis="Y", meters_per_unit=1)
     alone = kinskel_usd.rig(whole)
     split = Usd.Stage.CreateInMemory()
-    build_asset(split, "Char", [part(n, k) for n, k in pieces.items()], markers, up_axis="Y",
-                meters_per_unit=1)
+    build_asset(split, "Char", pieces, markers, up_axis="Y", meters_per_unit=1)
     with pytest.warns(UserWarning, match="the body is made of 3 meshes"):
         result = kinskel_usd.rig(split)
-    assert sorted(result.report["body_parts"]) == sorted(f"/Char/{n}" for n in pieces)
+    assert sorted(result.report["body_parts"]) == sorted(f"/Char/{p.name}" for p in pieces)
     assert np.abs(result.skeleton.bind_transforms - alone.skeleton.bind_transforms).max() < 1e-6
     local, _ = turned_pose(result.skeleton, {"LeftUpLeg": ("X", -40), "Spine1": ("Y", 25)})
     for stage, rig in ((whole, alone), (split, result)):
@@ -138,8 +160,8 @@ def test_a_body_split_into_meshes_rigs_as_the_whole_body_does():
     rest = np.array(UsdGeom.Mesh(whole.GetPrimAtPath("/Char/Body")).GetPointsAttr().Get(), dtype=np.float64)
     posed = dict(zip(map(tuple, np.round(rest, 5)),
                      _skinned(whole, "/Char/Body", alone.skeleton_path, Usd.TimeCode.Default())))
-    for name in pieces:
-        mesh = f"/Char/{name}"
+    for piece in pieces:
+        mesh = f"/Char/{piece.name}"
         points = np.array(UsdGeom.Mesh(split.GetPrimAtPath(mesh)).GetPointsAttr().Get(), dtype=np.float64)
         moved = _skinned(split, mesh, result.skeleton_path, Usd.TimeCode.Default())
         expected = np.array([posed[tuple(p)] for p in np.round(points, 5)])
