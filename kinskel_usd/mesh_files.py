@@ -1,9 +1,10 @@
 """Reading mesh files (OBJ, PLY, OFF, STL, glTF/GLB) into plain polygon data.
 
 OBJ and OFF are read here, keeping their polygons (and OBJ's UVs and normals) as
-authored. PLY, STL and glTF/GLB go through trimesh; PLY polygons are taken back from the
-file's own face list, UVs and normals are kept where the file has them. Coordinates are
-never rescaled.
+authored; glTF and GLB in :mod:`kinskel_usd.gltf_file`, which poses skinned meshes by their
+joints. PLY and STL go through trimesh; PLY polygons are taken back from the file's own
+face list, UVs and normals are kept where the file has them. Coordinates are never
+rescaled.
 """
 from __future__ import annotations
 
@@ -15,8 +16,9 @@ import numpy as np
 from .errors import BadInputError
 from .model import PolygonMesh
 
-#: Suffixes trimesh reads (beside .obj and .off, read here).
-TRIMESH_SUFFIXES = (".ply", ".stl", ".glb", ".gltf")
+#: Suffixes trimesh reads (beside .obj and .off, read here, and glTF's).
+TRIMESH_SUFFIXES = (".ply", ".stl")
+GLTF_SUFFIXES = (".glb", ".gltf")
 
 
 @dataclass(frozen=True)
@@ -48,7 +50,7 @@ def read_mesh_file(path):
     Returns
     -------
     list of MeshPart
-        One part for an OBJ file; one per mesh node for glTF.
+        One part for an OBJ file; one per primitive of each mesh node for glTF.
 
     Raises
     ------
@@ -63,10 +65,16 @@ def read_mesh_file(path):
         return [_read_obj(path)]
     if suffix == ".off":
         return [_read_off(path)]
+    if suffix in GLTF_SUFFIXES:
+        from .gltf_file import read_gltf
+
+        return [MeshPart(name, mesh, None if uvs is None else FacePrimvar(uvs),
+                         None if normals is None else FacePrimvar(normals))
+                for name, mesh, uvs, normals in read_gltf(path)]
     if suffix in TRIMESH_SUFFIXES:
         return _read_with_trimesh(path)
     raise BadInputError(f"{path}: unknown mesh format {suffix!r} (expected .obj, .off, "
-                        + ", ".join(TRIMESH_SUFFIXES) + ")")
+                        + ", ".join(TRIMESH_SUFFIXES + GLTF_SUFFIXES) + ")")
 
 
 def _obj_index(token, count, path, line):
