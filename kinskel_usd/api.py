@@ -17,7 +17,7 @@ from pathlib import Path
 from .errors import BadInputError, NotHumanoidError
 from .files import write_text
 from .marker_files import read_markers_json
-from .mesh_files import read_mesh_file
+from .mesh_files import GLTF_SUFFIXES, read_mesh_file
 from .model import MIN_MARKERS, Markers
 from .options import RigOptions
 from .results import ImportResult, RigResult
@@ -223,7 +223,7 @@ def write_report(report, path):
     write_text(path, json.dumps(report, indent=2) + "\n")
 
 
-def import_mesh(mesh_path, output_path, *, markers=None, up_axis="Y", meters_per_unit=0.01,
+def import_mesh(mesh_path, output_path, *, markers=None, up_axis="Y", meters_per_unit=None,
                 overwrite=False):
     """Write a USD asset from a mesh file (OBJ, PLY, OFF, STL, glTF/GLB) and markers.
 
@@ -235,7 +235,8 @@ def import_mesh(mesh_path, output_path, *, markers=None, up_axis="Y", meters_per
     markers : str, Path, mapping or Markers, optional
         In the mesh file's own coordinates (they are never rescaled).
     up_axis : {"Y", "Z"}
-    meters_per_unit : float
+    meters_per_unit : float, optional
+        Default 1 for glTF and GLB (whose unit is the metre), else 0.01 (centimetres).
 
     Returns
     -------
@@ -246,6 +247,8 @@ def import_mesh(mesh_path, output_path, *, markers=None, up_axis="Y", meters_per
 
     if str(up_axis).upper() not in ("Y", "Z"):
         raise BadInputError(f"up axis must be Y or Z, got {up_axis!r}")
+    if meters_per_unit is None:
+        meters_per_unit = 1.0 if Path(mesh_path).suffix.lower() in GLTF_SUFFIXES else 0.01
     if not meters_per_unit > 0:
         raise BadInputError(f"meters per unit must be positive, got {meters_per_unit!r}")
     check_output_path(output_path, inputs=[mesh_path], overwrite=overwrite)

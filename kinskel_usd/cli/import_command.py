@@ -12,8 +12,9 @@ def add_parser(sub):
                         "file's coordinates")
     parser.add_argument("--up-axis", default="Y", choices=("Y", "Z", "y", "z"),
                         help="the mesh's up axis (default Y)")
-    parser.add_argument("--meters-per-unit", type=float, default=0.01,
-                        help="metres per mesh unit (default 0.01, centimetres)")
+    parser.add_argument("--meters-per-unit", type=float, default=None,
+                        help="metres per mesh unit (default 1 for glTF/GLB, whose unit is the "
+                        "metre; else 0.01, centimetres)")
     parser.add_argument("--overwrite", action="store_true", help="allow replacing an input file")
     parser.add_argument("--report", help="write a JSON report of what was written")
     parser.set_defaults(run=run)

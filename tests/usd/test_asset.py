@@ -74,13 +74,17 @@ def test_trimesh_formats_import_without_rescaling(tmp_path, suffix):
 def test_real_ply_and_glb_import(tmp_path):
     need_data()
     kinskel_usd.import_mesh(MESHES / "cesiumman/CesiumMan.rest_mesh.ply", tmp_path / "a.usda", meters_per_unit=1)
-    kinskel_usd.import_mesh(MESHES / "cesiumman/CesiumMan.glb", tmp_path / "b.usda", meters_per_unit=1)
+    kinskel_usd.import_mesh(MESHES / "cesiumman/CesiumMan.glb", tmp_path / "b.usda")
     stage_a, (ply,) = _mesh(tmp_path / "a.usda")
     stage_b, glb = _mesh(tmp_path / "b.usda")
     assert len(ply.GetPointsAttr().Get()) == 3273
     assert len(glb) == 1
     assert UsdGeom.PrimvarsAPI(glb[0]).GetPrimvar("st").IsDefined()
     assert len(glb[0].GetNormalsAttr().Get()) == len(glb[0].GetPointsAttr().Get())
+    # glTF's unit is the metre; a PLY's is unknown (centimetres unless told)
+    assert UsdGeom.GetStageMetersPerUnit(stage_b) == 1.0
+    kinskel_usd.import_mesh(MESHES / "cesiumman/CesiumMan.rest_mesh.ply", tmp_path / "c.usda")
+    assert UsdGeom.GetStageMetersPerUnit(Usd.Stage.Open(str(tmp_path / "c.usda"))) == 0.01
 
 
 @pytest.mark.parametrize("text, message", [
