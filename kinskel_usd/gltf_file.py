@@ -133,9 +133,30 @@ class _Document:
 def read_gltf(path):
     """The mesh parts of a glTF or GLB file: one per primitive of every mesh node of its
     scene, as ``(name, PolygonMesh in world space, per-point UVs or None, per-point normals
-    or None)``."""
-    document = _Document(Path(path))
+    or None)``.
+
+    Raises
+    ------
+    BadInputError
+        Naming the file: not glTF 2.0, compressed, malformed, or no mesh with faces.
+    """
+    path = Path(path)
+    try:
+        return _parts(_Document(path), path)
+    except BadInputError:
+        raise
+    except OSError as error:
+        raise BadInputError(f"{path}: cannot read ({error.strerror})") from None
+    except (KeyError, IndexError, TypeError, ValueError, AttributeError, np.linalg.LinAlgError) as error:
+        raise BadInputError(f"{path}: malformed glTF ({type(error).__name__}: {error})") from None
+
+
+def _parts(document, path):
     gltf = document.json
+    version = str(gltf.get("asset", {}).get("version", "")) if isinstance(gltf, dict) else ""
+    if not version.startswith("2"):
+        raise document.error(f"glTF version {version or '(none)'}: kinskel reads glTF 2.0; "
+                             "convert the file to 2.0")
     for name, kind in COMPRESSION.items():
         if name in gltf.get("extensionsRequired", []) + gltf.get("extensionsUsed", []):
             raise document.error(f"its meshes are compressed with {kind} ({name}), which kinskel "

@@ -122,7 +122,7 @@ def test_strips_fans_sparse_accessors_and_default_morph_weights(tmp_path):
     assert np.allclose(parts[2].mesh.points[0], [0, 0, 0.5])
 
 
-def test_compressed_truncated_or_missing_buffers_are_refused_naming_the_file(tmp_path):
+def test_compressed_old_malformed_or_truncated_files_are_refused_naming_the_file(tmp_path):
     gltf = Gltf()
     gltf.node(mesh=gltf.mesh(TRIANGLE))
     path = gltf.write(tmp_path / "ok.gltf")
@@ -134,6 +134,8 @@ def test_compressed_truncated_or_missing_buffers_are_refused_naming_the_file(tmp
                        "shorter than its accessor"),
         "elsewhere.gltf": ({**document, "buffers": [{"byteLength": 36, "uri": "missing.bin"}]},
                            "cannot read its buffer"),
+        "old.gltf": ({**document, "asset": {"version": "1.0"}}, "reads glTF 2.0"),
+        "nodeless.gltf": ({**document, "scenes": [{"nodes": [7]}]}, "malformed glTF"),
     }
     for name, (content, message) in cases.items():
         (tmp_path / name).write_text(json.dumps(content))
@@ -169,3 +171,18 @@ def test_real_gltf_files_read_as_their_rest_meshes(gltf, ply):
     assert len(our_centres) == len(centres) and apart.max() < 1e-6 * size
     turned = np.linalg.norm(our_normals, axis=1) > 1e-9 * size ** 2
     assert (np.einsum("ij,ij->i", our_normals, normals[nearest])[turned] > 0).all()
+
+
+def test_a_cut_off_glb_is_refused_by_import_in_one_line_and_nothing_is_written(tmp_path, capsys):
+    import trimesh
+
+    from kinskel_usd.cli.main import main
+
+    whole = tmp_path / "box.glb"
+    trimesh.creation.box().export(whole)
+    cut = tmp_path / "cut.glb"
+    cut.write_bytes(whole.read_bytes()[:200])
+    assert main(["import", str(cut), "-o", str(tmp_path / "cut.usda")]) == 2
+    error = capsys.readouterr().err.strip()
+    assert len(error.splitlines()) == 1 and "cut.glb" in error and "past the end" in error
+    assert not (tmp_path / "cut.usda").exists()
