@@ -80,7 +80,9 @@ def body_mesh(stage, mesh=None):
         return prim, choice, parts, parts[0][1]
     warnings.warn(f"the body is made of {len(parts)} meshes (<{prim.GetPath()}> holds "
                   "less than half their surface): rigged as one")
-    return prim, choice, parts, joined([part for _, part in parts], str(prim.GetPath()))
+    # messages about the joined body name all of it, not the part chosen among them
+    name = f"<{skel_root_path(prim)}> ({len(parts)} meshes)"
+    return prim, choice, parts, joined([part for _, part in parts], name)
 
 
 def joined(polygons, name):
