@@ -23,8 +23,8 @@ import warnings
 from pathlib import Path
 
 from .errors import BadInputError, KinskelError
+from .mesh_files import MESH_SUFFIXES
 
-MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
 RIG_OPTIONS = ("weights", "max_influences", "propose", "front", "spine")
 RETARGET_OPTIONS = ("fps", "in_place", "foot_fix", "source_up", "source_units", "force")
 #: Where item attempts are counted (beside the outputs, seen by every worker).

@@ -19,6 +19,8 @@ from .model import PolygonMesh
 #: Suffixes trimesh reads (beside .obj and .off, read here, and glTF's).
 TRIMESH_SUFFIXES = (".ply", ".stl")
 GLTF_SUFFIXES = (".glb", ".gltf")
+#: Every mesh file kinskel reads.
+MESH_SUFFIXES = (".obj", ".off") + TRIMESH_SUFFIXES + GLTF_SUFFIXES
 
 
 @dataclass(frozen=True)
@@ -74,7 +76,7 @@ def read_mesh_file(path):
     if suffix in TRIMESH_SUFFIXES:
         return _read_with_trimesh(path)
     raise BadInputError(f"{path}: unknown mesh format {suffix!r} (expected .obj, .off, "
-                        + ", ".join(TRIMESH_SUFFIXES + GLTF_SUFFIXES) + ")")
+                        + ", ".join(MESH_SUFFIXES[2:]) + ")")
 
 
 def _obj_index(token, count, path, line):

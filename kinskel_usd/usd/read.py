@@ -15,9 +15,15 @@ from .schema import CONFIDENCE_ATTR, JOINT_ATTR, SOURCE_ATTR, is_marker
 
 def open_stage(path):
     """Open a USD file for reading, or raise BadInputError naming it."""
+    from ..mesh_files import MESH_SUFFIXES
+
     path = Path(path)
     if not path.is_file():
         raise BadInputError(f"{path}: no such file")
+    if path.suffix.lower() in MESH_SUFFIXES:
+        raise BadInputError(f"{path}: a mesh file, not USD; make it a USD asset first: kinskel "
+                            f"import {path.name} -o {path.stem}.usda (kinskel batch takes mesh "
+                            "files as they are)")
     try:
         layer = Sdf.Layer.FindOrOpen(str(path))
     except Tf.ErrorException as error:
