@@ -186,3 +186,32 @@ def test_a_cut_off_glb_is_refused_by_import_in_one_line_and_nothing_is_written(t
     error = capsys.readouterr().err.strip()
     assert len(error.splitlines()) == 1 and "cut.glb" in error and "past the end" in error
     assert not (tmp_path / "cut.usda").exists()
+
+
+def test_an_unskinned_scene_reads_as_trimesh_reads_it(tmp_path):
+    """Nodes with their own transforms, nested, one mesh used twice, UVs and normals: the
+    same points, triangles and UVs as trimesh's reading (trimesh wrote the file)."""
+    import trimesh
+    from trimesh.transformations import rotation_matrix
+
+    scene = trimesh.Scene()
+    box = trimesh.creation.box(extents=(1, 2, 3))
+    box.visual = trimesh.visual.TextureVisuals(uv=np.random.default_rng(1).random((len(box.vertices), 2)))
+    scene.add_geometry(box, node_name="Box", transform=rotation_matrix(0.3, [1, 1, 0], [1, 2, 3]))
+    scene.add_geometry(trimesh.creation.icosphere(1), node_name="Ball", parent_node_name="Box",
+                       transform=trimesh.transformations.translation_matrix([0, 5, 0]))
+    scene.add_geometry(box, node_name="Again", transform=trimesh.transformations.scale_matrix(2.0))
+    path = tmp_path / "scene.glb"
+    scene.export(path)
+    ours = {p.name: p for p in read_mesh_file(path)}
+    theirs = trimesh.load(path, force="scene", process=False)
+    assert len(ours) == len(theirs.graph.nodes_geometry) == 3
+    for node in theirs.graph.nodes_geometry:
+        matrix, name = theirs.graph[node]
+        geometry = theirs.geometry[name]
+        points = trimesh.transform_points(geometry.vertices, matrix)
+        part = ours[node]
+        assert np.allclose(part.mesh.points, points, atol=1e-6), node
+        assert np.array_equal(part.mesh.face_indices.reshape(-1, 3), geometry.faces), node
+        if getattr(geometry.visual, "uv", None) is not None:
+            assert np.allclose(part.uvs.values, geometry.visual.uv, atol=1e-6), node
