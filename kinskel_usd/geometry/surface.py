@@ -39,6 +39,10 @@ class Surface:
         The vertices are not the input's own (a simplified proxy of the body, or loose
         shells left out, see :mod:`~kinskel_usd.geometry.proxy`): input points take their
         weights by closest point, and ``point_vertex`` is empty.
+    turned : bool
+        The body's faces were wound inwards (the body shells enclose a negative volume) and
+        ``triangles`` are turned to face outwards, as the rays through the body expect; the
+        input's own triangles (the full surface of a proxy) are to be turned too.
     """
 
     vertices: np.ndarray
@@ -48,6 +52,7 @@ class Surface:
     scale: float
     dropped_triangles: int = 0
     carried: bool = False
+    turned: bool = False
 
     def to_input_units(self, positions):
         """Map normalised positions ``(..., 3)`` back to the input's units."""
@@ -86,6 +91,16 @@ def triangulate(face_counts, face_indices):
     triangles = np.stack(
         [indices[first], indices[first + offset + 1], indices[first + offset + 2]], axis=1)
     return triangles, triangle_face
+
+
+def reversed_faces(face_counts, face_indices):
+    """``face_indices`` with every polygon's corners in the opposite order (its normal
+    turned): a left-handed mesh's polygons as right-handed ones."""
+    counts = np.asarray(face_counts, dtype=np.int64)
+    indices = np.asarray(face_indices, dtype=np.int64)
+    starts = np.repeat(np.cumsum(counts) - counts, counts)
+    ends = np.repeat(np.cumsum(counts) - 1, counts)
+    return indices[starts + ends - np.arange(len(indices))]
 
 
 #: Triangles whose areas are taken at once: the temporaries of a chunk stay in cache and
@@ -224,7 +239,11 @@ def unique_edges(triangles):
 
 
 def enclosed_volume(vertices, triangles):
-    """Signed volume enclosed by a closed, consistently oriented surface."""
+    """Signed volume enclosed by a closed, consistently oriented surface. (In chunks of
+    ``AREA_CHUNK`` triangles, as :func:`triangle_areas`.)"""
+    if len(triangles) > AREA_CHUNK:
+        return sum(enclosed_volume(vertices, triangles[start:start + AREA_CHUNK])
+                   for start in range(0, len(triangles), AREA_CHUNK))
     a, b, c = (vertices[triangles[:, k]] for k in range(3))
     # a . (b x c), the cross product written out (np.cross is three times slower)
     return float((a[:, 0] * (b[:, 1] * c[:, 2] - b[:, 2] * c[:, 1])

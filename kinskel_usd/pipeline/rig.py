@@ -56,7 +56,7 @@ from ..geometry.skeleton_graph import (cluster_links, connect_components, joint_
                                        joint_tree, root_joint)
 from ..geometry.skinning import (closest_on_surface, interpolated_weights,
                                  parts_follow_one_bone, rigid_weights)
-from ..geometry.surface import is_closed, prepare_surface
+from ..geometry.surface import enclosed_volume, is_closed, prepare_surface
 from ..model import AUTO, Markers, MeshRig, PolygonMesh, RigReport, Skeleton, SkinWeights
 from ..options import RigOptions
 from ..skeleton_tree import reindexed, topological_order
@@ -122,10 +122,20 @@ def proxy(surface, *, options, progress=None):
     if body.non_manifold_edges:
         warnings.warn(f"the body's surface has {body.non_manifold_edges} non-manifold edge(s); "
                       "the rig goes on")
-    if not body.carried:
+    # faces wound inwards (a flipped mesh, a mirror exported wrong) turned outwards: measured
+    # on the body shells (a floor disc's cone would outweigh the body) of the proxy, whose
+    # decimation keeps the winding; a body's holes leave the sign as it is
+    turned = enclosed_volume(body.vertices, body.triangles) < 0
+    if turned:
+        warnings.warn("the body's faces point into it (their winding encloses a negative "
+                      "volume); rigged as if turned outwards, the mesh left as it is")
+    if not body.carried and not turned:
         return surface
-    return replace(surface, vertices=body.vertices, triangles=body.triangles,
-                   point_vertex=np.zeros(0, dtype=np.int64), carried=True)
+    triangles = body.triangles[:, ::-1].copy() if turned else body.triangles
+    if not body.carried:
+        return replace(surface, triangles=triangles, turned=True)
+    return replace(surface, vertices=body.vertices, triangles=triangles,
+                   point_vertex=np.zeros(0, dtype=np.int64), carried=True, turned=bool(turned))
 
 
 def contract(surface, *, options, progress=None):
@@ -141,7 +151,8 @@ def place(full, surface, contracted, markers, roles, up, *, options):
                         surface.to_normalised(markers.positions), roles,
                         up=np.asarray(up, dtype=np.float64), neighbours=options.neighbours,
                         names=markers.names, trunk_depth=TRUNK_DEPTHS[options.spine],
-                        full_surface=(full.vertices, full.triangles) if surface.carried else None,
+                        full_surface=(full.vertices, full.triangles[:, ::-1] if surface.turned
+                                      else full.triangles) if surface.carried else None,
                         from_front=np.array([source == AUTO for source in markers.sources]))
 
 

@@ -123,7 +123,10 @@ def _body_size(prim):
 
 
 def read_mesh(prim):
-    """The mesh's polygons with points in world space.
+    """The mesh's polygons with points in world space, wound right-handed there: a
+    ``leftHanded`` mesh's polygons, or those of a mesh mirrored by its transform (a negative
+    determinant), are read in the opposite order, so that their normals point where
+    usd-core draws them.
 
     Returns
     -------
@@ -144,8 +147,13 @@ def read_mesh(prim):
         bad = int(np.flatnonzero(~np.isfinite(local).all(axis=1))[0])
         raise BadInputError(f"mesh <{name}>: point {bad} is not finite")
     matrix = world_matrix(prim)
-    polygons = PolygonMesh(transform_points(matrix, local), np.array(counts), np.array(indices),
-                           name=name)
+    counts, indices = np.array(counts), np.array(indices)
+    left = mesh.GetOrientationAttr().Get() == UsdGeom.Tokens.leftHanded
+    if left != (np.linalg.det(matrix[:3, :3]) < 0) and counts.sum() == len(indices):
+        from ..geometry.surface import reversed_faces
+
+        indices = reversed_faces(counts, indices)
+    polygons = PolygonMesh(transform_points(matrix, local), counts, indices, name=name)
     return polygons, matrix
 
 
