@@ -9,7 +9,9 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
+from pxr import UsdGeom
 
+from .query import sampled_at
 from .read import ONLY_MESH, choose_mesh, meshes, read_mesh
 from .write import skel_root_path, write_rig
 
@@ -76,6 +78,15 @@ def body_mesh(stage, mesh=None):
         warnings.warn(f"body mesh: <{prim.GetPath()}>, {choice}")
     skel_root_path(prim)  # a mesh no SkelRoot can hold fails before any work
     parts = body_parts(stage, prim)
+    for part, _ in parts:
+        time = sampled_at(part)
+        if not time.IsDefault():
+            count = UsdGeom.Mesh(part).GetPointsAttr().GetNumTimeSamples()
+            warnings.warn(f"mesh <{part.GetPath()}>: its points have {count} time sample(s) and "
+                          f"no default; rigged as they are at time {time.GetValue():g} (written "
+                          "as their default value too)"
+                          + (" (UsdSkel skins each frame's points as they are: is it a cache?)"
+                             if count > 1 else ""))
     if len(parts) == 1:
         return prim, choice, parts, parts[0][1]
     warnings.warn(f"the body is made of {len(parts)} meshes (<{prim.GetPath()}> holds "
@@ -115,7 +126,28 @@ def write_character_rig(stage, body, rig, parts=None):
         (prim, rig.carried_weights(read_mesh(prim)[0].points, slots))
         for prim in others if str(prim.GetPath()) not in in_parts]
     paths = write_rig(stage, body, rig.skeleton, own[0], others=bound)
+    _settle_sampled_points(stage, [body] + [prim for prim, _ in bound])
     return paths, [prim for prim, _ in bound], skipped
+
+
+def _settle_sampled_points(stage, prims):
+    """Bound meshes whose points have time samples only get the sample the rig was made
+    on as their default value too (what UsdSkel and DCCs read as the bind pose), and the
+    stage the time range and rates its samples play at, where it has none."""
+    from .write import set_playback
+
+    times = []
+    for prim in prims:
+        time = sampled_at(prim)
+        if time.IsDefault():
+            continue
+        points = UsdGeom.Mesh(prim).GetPointsAttr()
+        points.Set(points.Get(time))
+        times += points.GetTimeSamples()
+    if times and not stage.HasAuthoredTimeCodeRange():
+        set_playback(stage, min(times), max(times))
+    elif times:
+        set_playback(stage, stage.GetStartTimeCode(), stage.GetEndTimeCode())
 
 
 def record_markers(stage, body, markers):

@@ -11,6 +11,16 @@ from ..errors import BadInputError
 from .convert import matrix_from_usd, transform_points
 
 
+def sampled_at(prim):
+    """When to read a mesh's points: at their default value, or, where they have time
+    samples only (an exporter that writes every frame, a one-frame cache), at the first."""
+    points = UsdGeom.Mesh(prim).GetPointsAttr()
+    if points.Get() is not None:
+        return Usd.TimeCode.Default()
+    samples = points.GetTimeSamples()
+    return Usd.TimeCode(samples[0]) if samples else Usd.TimeCode.Default()
+
+
 def world_matrix(prim, time=Usd.TimeCode.Default()):
     """The prim's local-to-world transform as a column-vector ``(4, 4)`` ndarray."""
     return matrix_from_usd(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(time))

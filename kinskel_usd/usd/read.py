@@ -9,7 +9,7 @@ from pxr import Sdf, Tf, Usd, UsdGeom
 from ..errors import BadInputError
 from ..model import AUTO, USER, Markers, PolygonMesh
 from .convert import matrix_from_usd, transform_points
-from .query import world_matrix
+from .query import sampled_at, world_matrix
 from .schema import CONFIDENCE_ATTR, JOINT_ATTR, SOURCE_ATTR, is_marker
 
 
@@ -123,10 +123,10 @@ def _body_size(prim):
 
 
 def read_mesh(prim):
-    """The mesh's polygons with points in world space, wound right-handed there: a
-    ``leftHanded`` mesh's polygons, or those of a mesh mirrored by its transform (a negative
-    determinant), are read in the opposite order, so that their normals point where
-    usd-core draws them.
+    """The mesh's polygons with points in world space (at :func:`sampled_at`), wound
+    right-handed there: a ``leftHanded`` mesh's polygons, or those of a mesh mirrored by its
+    transform (a negative determinant), are read in the opposite order, so that their
+    normals point where usd-core draws them.
 
     Returns
     -------
@@ -135,9 +135,10 @@ def read_mesh(prim):
     """
     mesh = UsdGeom.Mesh(prim)
     name = str(prim.GetPath())
-    points = mesh.GetPointsAttr().Get()
-    counts = mesh.GetFaceVertexCountsAttr().Get()
-    indices = mesh.GetFaceVertexIndicesAttr().Get()
+    time = sampled_at(prim)
+    points = mesh.GetPointsAttr().Get(time)
+    counts = mesh.GetFaceVertexCountsAttr().Get(time)
+    indices = mesh.GetFaceVertexIndicesAttr().Get(time)
     if points is None or len(points) == 0:
         raise BadInputError(f"mesh <{name}> has no points")
     if counts is None or len(counts) == 0 or indices is None:

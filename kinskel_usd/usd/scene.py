@@ -7,6 +7,7 @@ import numpy as np
 from pxr import Usd, UsdGeom, UsdSkel
 
 from ..geometry.surface import triangulate
+from .query import sampled_at
 from .read import choose_mesh, meshes, read_markers, read_mesh
 
 #: Joints a point of the page's GPU skinning can follow (three.js's skinIndex holds four).
@@ -86,7 +87,8 @@ def _skinning(target, skeleton, skeleton_to_world):
     every point) as indices into the skeleton's joint order (the mesh may list its own
     ``skel:joints``; a joint the skeleton lacks weighs nothing), the ``DRAWN_INFLUENCES``
     heaviest kept and renormalised."""
-    local = np.array(UsdGeom.Mesh(target.GetPrim()).GetPointsAttr().Get(), dtype=np.float64)
+    local = np.array(UsdGeom.Mesh(target.GetPrim()).GetPointsAttr().Get(sampled_at(target.GetPrim())),
+                     dtype=np.float64)
     geom_bind = np.array(target.GetGeomBindTransform())  # row vectors, like every Gf matrix
     points = (np.c_[local, np.ones(len(local))] @ geom_bind @ skeleton_to_world)[:, :3]
     indices, weights = target.ComputeVaryingJointInfluences(len(local))

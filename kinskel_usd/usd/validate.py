@@ -12,6 +12,7 @@ from pxr import Sdf, Tf, Usd, UsdGeom, UsdSkel, UsdValidation
 
 from ..skeleton_tree import forward_kinematics
 from .convert import matrix_from_usd
+from .query import sampled_at
 
 #: Joint weights of a point may sum to 1 within this.
 WEIGHT_SUM_TOLERANCE = 1e-3
@@ -167,7 +168,7 @@ def _binding(prim):
     weight = np.array(weights.Get(), dtype=float)
     if len(index) != len(weight):
         return out + [Problem("error", path, "jointIndices and jointWeights lengths differ")]
-    points = UsdGeom.Mesh(prim).GetPointsAttr().Get() or []
+    points = UsdGeom.Mesh(prim).GetPointsAttr().Get(sampled_at(prim)) or []
     expected = size * (len(points) if indices.GetInterpolation() == UsdGeom.Tokens.vertex else 1)
     if len(index) != expected:
         out.append(Problem("error", path, f"{len(index)} influences for {expected // max(size, 1)} "
@@ -202,7 +203,7 @@ def _skinning(stage):
             time = stage.GetStartTimeCode() if stage.HasAuthoredTimeCodeRange() else Usd.TimeCode.Default()
             for target in binding.GetSkinningTargets():
                 where = str(target.GetPrim().GetPath())
-                points = UsdGeom.Mesh(target.GetPrim()).GetPointsAttr().Get()
+                points = UsdGeom.Mesh(target.GetPrim()).GetPointsAttr().Get(sampled_at(target.GetPrim()))
                 if points is None:
                     continue
                 points = type(points)(points)

@@ -17,7 +17,7 @@ from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel, Vt
 from ..errors import BadInputError
 from ..skeleton_tree import local_from_world
 from .convert import matrices_to_usd, matrix_from_usd, matrix_to_usd, transform_points
-from .query import skinned_points, world_matrix
+from .query import sampled_at, skinned_points, world_matrix
 
 #: Prim types a SkelRoot may replace (they are grouping prims with no data of their own).
 GROUPING_TYPES = ("", "Xform", "Scope")
@@ -144,7 +144,7 @@ def bind_mesh(prim, skeleton_path, to_skeleton, weights):
         Vt.FloatArray.FromNumpy(weights.weights.astype(np.float32).ravel()))
     geom_bind = to_skeleton @ world_matrix(prim)
     binding.CreateGeomBindTransformAttr(matrix_to_usd(geom_bind))
-    points = np.array(UsdGeom.Mesh(prim).GetPointsAttr().Get(), dtype=np.float64)
+    points = np.array(UsdGeom.Mesh(prim).GetPointsAttr().Get(sampled_at(prim)), dtype=np.float64)
     return transform_points(geom_bind, points)
 
 
@@ -224,7 +224,8 @@ def _reach_from_joints(stage, root, skel):
         if prim.HasAPI(UsdSkel.BindingAPI) and prim.IsA(UsdGeom.Mesh):
             binding = UsdSkel.BindingAPI(prim)
             geom_bind = matrix_from_usd(binding.GetGeomBindTransformAttr().Get() or Gf.Matrix4d(1))
-            points = transform_points(geom_bind, np.array(UsdGeom.Mesh(prim).GetPointsAttr().Get(), float))
+            points = transform_points(geom_bind, np.array(
+                UsdGeom.Mesh(prim).GetPointsAttr().Get(sampled_at(prim)), float))
             reach = max(reach, float(tree.query(points)[0].max()))
     return reach
 

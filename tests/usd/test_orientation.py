@@ -97,3 +97,27 @@ def test_reversed_faces_turns_every_polygon():
     counts = np.array([3, 4, 5])
     indices = np.arange(12)
     assert reversed_faces(counts, indices).tolist() == [2, 1, 0, 6, 5, 4, 3, 11, 10, 9, 8, 7]
+
+
+def test_points_with_time_samples_only_are_rigged_at_the_first_one(body, tmp_path):
+    """An exporter that writes the points at frame 1 only (no default value): rigged as at
+    that frame, said so, and the file passes the checks."""
+    from pxr import Vt
+
+    from usdcheck import assert_valid_usdskel
+
+    points, triangles, markers = body
+    joints, _, _ = _rigged(_stage(points, triangles, markers))
+    stage = _stage(points, triangles, markers)
+    attribute = UsdGeom.Mesh(stage.GetPrimAtPath("/Char/Body")).GetPointsAttr()
+    attribute.Clear()
+    attribute.Set(Vt.Vec3fArray.FromNumpy(points.astype(np.float32)), 1.0)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        rig = kinskel_usd.rig(stage)
+    said = [str(w.message) for w in caught]
+    assert any("1 time sample(s) and no default; rigged as they are at time 1" in m for m in said), said
+    assert np.abs(rig.skeleton.bind_transforms[:, :3, 3] - joints).max() < 1e-4
+    path = tmp_path / "sampled.usda"
+    stage.GetRootLayer().Export(str(path))
+    assert_valid_usdskel(path)
