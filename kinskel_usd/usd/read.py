@@ -147,7 +147,7 @@ def read_mesh(prim):
     if not np.isfinite(local).all():
         bad = int(np.flatnonzero(~np.isfinite(local).all(axis=1))[0])
         raise BadInputError(f"mesh <{name}>: point {bad} is not finite")
-    matrix = world_matrix(prim)
+    matrix = world_matrix(prim, time)
     counts, indices = np.array(counts), np.array(indices)
     left = mesh.GetOrientationAttr().Get() == UsdGeom.Tokens.leftHanded
     if left != (np.linalg.det(matrix[:3, :3]) < 0) and counts.sum() == len(indices):

@@ -142,9 +142,10 @@ def bind_mesh(prim, skeleton_path, to_skeleton, weights):
         Vt.IntArray.FromNumpy(weights.indices.astype(np.int32).ravel()))
     binding.CreateJointWeightsPrimvar(False, k).Set(
         Vt.FloatArray.FromNumpy(weights.weights.astype(np.float32).ravel()))
-    geom_bind = to_skeleton @ world_matrix(prim)
+    time = sampled_at(prim)  # the mesh as the rig read it
+    geom_bind = to_skeleton @ world_matrix(prim, time)
     binding.CreateGeomBindTransformAttr(matrix_to_usd(geom_bind))
-    points = np.array(UsdGeom.Mesh(prim).GetPointsAttr().Get(sampled_at(prim)), dtype=np.float64)
+    points = np.array(UsdGeom.Mesh(prim).GetPointsAttr().Get(time), dtype=np.float64)
     return transform_points(geom_bind, points)
 
 

@@ -100,8 +100,8 @@ def test_reversed_faces_turns_every_polygon():
 
 
 def test_points_with_time_samples_only_are_rigged_at_the_first_one(body, tmp_path):
-    """An exporter that writes the points at frame 1 only (no default value): rigged as at
-    that frame, said so, and the file passes the checks."""
+    """An exporter that writes the points and the transform at frame 1 only (no default
+    values): rigged as at that frame, said so, and the file passes the checks."""
     from pxr import Vt
 
     from usdcheck import assert_valid_usdskel
@@ -109,9 +109,12 @@ def test_points_with_time_samples_only_are_rigged_at_the_first_one(body, tmp_pat
     points, triangles, markers = body
     joints, _, _ = _rigged(_stage(points, triangles, markers))
     stage = _stage(points, triangles, markers)
-    attribute = UsdGeom.Mesh(stage.GetPrimAtPath("/Char/Body")).GetPointsAttr()
+    mesh = UsdGeom.Mesh(stage.GetPrimAtPath("/Char/Body"))
+    attribute = mesh.GetPointsAttr()
     attribute.Clear()
-    attribute.Set(Vt.Vec3fArray.FromNumpy(points.astype(np.float32)), 1.0)
+    attribute.Set(Vt.Vec3fArray.FromNumpy((points - [0, 0, 2]).astype(np.float32)), 1.0)
+    # its transform sampled at that frame too, and only there: 2 along +Z
+    mesh.AddTranslateOp().Set(Gf.Vec3d(0, 0, 2), 1.0)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         rig = kinskel_usd.rig(stage)
