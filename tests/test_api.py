@@ -57,8 +57,11 @@ def test_rig_into_a_sublayer_then_retarget(tmp_path):
 
 def test_bad_input_raises_the_documented_error_type():
     stage = Usd.Stage.CreateInMemory()
-    with pytest.raises(kinskel_usd.BadInputError, match="no Mesh prim"):
+    # named as a stage in memory, not as usd-core's default tag for one ("tmp.usda")
+    with pytest.raises(kinskel_usd.BadInputError, match="^the stage in memory: the stage has no Mesh prim"):
         kinskel_usd.rig(stage)
+    with pytest.raises(kinskel_usd.BadInputError, match="^shot.usda: the stage has no Mesh prim"):
+        kinskel_usd.rig(Usd.Stage.CreateInMemory("shot.usda"))
     asset = _asset_layer()
     with pytest.raises(kinskel_usd.BadInputError, match="needs at least 2"):
         kinskel_usd.rig(Usd.Stage.Open(asset), markers={"Hips": np.array([0.0, 1.0, 0.1])},

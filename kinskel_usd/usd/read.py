@@ -33,6 +33,10 @@ def open_stage(path):
     return Usd.Stage.Open(layer, load=Usd.Stage.LoadAll)
 
 
+#: The tag of a layer made by ``Usd.Stage.CreateInMemory()`` with none given.
+IN_MEMORY_TAG = "tmp.usda"
+
+
 def stage_name(stage):
     """What to call a stage in messages: its root layer's file, or for a layer in memory
     the file it was made from (its tag, see :func:`~.output.stage_to_write`), never an
@@ -41,7 +45,8 @@ def stage_name(stage):
     if not layer.anonymous:
         return layer.identifier
     tag = layer.GetDisplayName()
-    return tag if Path(tag).stem else "the stage in memory"
+    # "tmp.usda" is the tag usd-core gives Usd.Stage.CreateInMemory() called without one
+    return tag if Path(tag).stem and tag != IN_MEMORY_TAG else "the stage in memory"
 
 
 def _first_line(error):
