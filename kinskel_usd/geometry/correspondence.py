@@ -67,6 +67,9 @@ ON_THE_FULL_SURFACE = 2.0
 NORMAL_NEIGHBOURS = 4
 #: A marker farther than this from the surface (fraction of the bounding-box diagonal) warns.
 FAR_FROM_SURFACE = 0.02
+#: A marker inside the body deeper than this fraction of the mesh's size was put where the
+#: joint is (a locator from another rig, a joint typed in), not clicked on the skin.
+INSIDE_DEPTH = 0.005
 
 
 @dataclass(frozen=True)
@@ -92,7 +95,8 @@ class JointPlacement:
     positions : (k, 3) float64 ndarray
     methods : tuple of str
         Per joint: ``"contracted"``, ``"contracted-tip"``, ``"cross-section"``,
-        ``"under-shin"`` or ``"gap"`` (the middle of a gap between two parts).
+        ``"under-shin"``, ``"gap"`` (the middle of a gap between two parts) or ``"inside"``
+        (a marker put inside the body, taken as the joint).
     seeds : list of (s,) int64 ndarrays
         The mesh vertices among each marker's k nearest that are nearer to it than to any
         other marker (at least the nearest one).
@@ -242,6 +246,12 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
         chords.append(front_chord)
         knn_centre = contracted[seeds[j]].mean(axis=0)
         off_surface = _surface_gap(point, direction, rays, reach) if length > 0 else distances[j, 0]
+        if off_surface > INSIDE_DEPTH * size and length > 0 and any(
+                a < reach < b for a, b in rays.spans(point - direction * reach, direction,
+                                                     outward=outward)):
+            positions.append(point)  # where the joint is, not where the skin is
+            methods.append("inside")
+            continue
         if off_surface > FAR_FROM_SURFACE * size:
             warnings.warn(f"marker {name!r} is {off_surface / size:.3g} of the mesh's size away "
                           "from the surface; its joint may be misplaced", stacklevel=2)
@@ -265,7 +275,8 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
     positions = np.array(positions)
     part = mesh_parts(vertices, triangles)
     for foot, shin in one_side_pairs(roles, "foot", "shin"):
-        if (methods[foot] != "contracted-tip" and part[seeds[foot][0]] == part[seeds[shin][0]]
+        if methods[foot] == "inside" or (
+                methods[foot] != "contracted-tip" and part[seeds[foot][0]] == part[seeds[shin][0]]
                 and has_heel(vertices, positions[foot], axes.up, axes.front)):
             continue  # the foot's own curve crosses the viewing line under the shin
         ankle = ankle_under_the_shin(contracted, positions[shin], lines[foot], axes.up,
@@ -273,7 +284,7 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
         if ankle is not None:
             positions[foot], methods[foot] = ankle, "under-shin"
     for j in range(len(markers)):
-        if not thick_joints[j] and methods[j] != "under-shin" and lines[j][2] > 0:
+        if not thick_joints[j] and methods[j] not in ("under-shin", "inside") and lines[j][2] > 0:
             # the body's thickness from the front (a line along the normal at a part's
             # end runs along the limb; one grazing its rounded end is shorter than the
             # limb is thick)
@@ -282,6 +293,8 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
             if middle is not None:
                 positions[j], methods[j] = middle, "gap"
     for j, child in segment_roots(roles):
+        if methods[j] == "inside":
+            continue
         root = along_the_bone(vertices, triangles, contracted, part, markers[j],
                               positions[child], outward=outward)
         if root is not None:

@@ -180,3 +180,30 @@ def tree_faults(parents, roles):
         elif rc in ARM and rp in LEG:
             faults.append((child, int(parent), "an arm hangs from a leg"))
     return faults
+
+
+#: A trunk leaning further than this from the up axis, degrees, does not stand on it: a
+#: body lying down or upside down is one whose up axis was not said right (Z-up data on a
+#: Y-up stage lies on its back), and its joints' frames would point the wrong way.
+STANDING_TILT = 60.0
+
+
+def trunk_tilt(roles, positions, up):
+    """``(degrees, direction)``: how far the line from the hips (the pelvis, else the thighs'
+    middle) to the head (else the neck) leans from ``up``, and its unit direction; None
+    where those joints are not all known."""
+    named = np.array([r for r in roles.roles], dtype=object)
+
+    def middle(*wanted):
+        for role in wanted:
+            members = np.flatnonzero(named == role)
+            if len(members):
+                return positions[members].mean(axis=0)
+        return None
+
+    bottom, top = middle("pelvis", "thigh"), middle("head", "neck")
+    if bottom is None or top is None or np.allclose(bottom, top):
+        return None
+    direction = (top - bottom) / np.linalg.norm(top - bottom)
+    cosine = float(np.clip(direction @ (np.asarray(up, float) / np.linalg.norm(up)), -1.0, 1.0))
+    return float(np.degrees(np.arccos(cosine))), direction

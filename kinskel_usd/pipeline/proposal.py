@@ -83,7 +83,7 @@ def complete_markers(mesh, surface, given, up, *, options):
                                   known={k: surface.to_normalised(given.positions[j])
                                          for k, j in known.items()})
     except NotHumanoidError as error:
-        raise NotHumanoidError(_refusal(mesh, error, given), error.part) from None
+        raise NotHumanoidError(_refusal(mesh, error, given, up), error.part) from None
     joints = {PROPOSED_NAMES[k]: proposal.positions[k] for k in missing}
     try:
         clicked = markers_seen_from(proposal.front, surface.vertices, surface.triangles, joints)
@@ -151,8 +151,20 @@ _CLICK = {"arm": "LeftArm, LeftForeArm, LeftHand (or the Right ones)",
           "head": "Neck, Head"}
 
 
-def _refusal(mesh, error, given):
-    """The one-line reason a proposal failed, and how to go on."""
+#: A body longer than this times its height along a horizontal axis lies on it.
+LYING = 1.2
+
+
+def _refusal(mesh, error, given, up):
+    """The one-line reason a proposal failed, and how to go on: for a body that lies along
+    a horizontal axis (Z-up data on a Y-up stage), the up axis to pass."""
+    up = np.asarray(up, dtype=np.float64) / np.linalg.norm(up)
+    extents = np.ptp(mesh.points, axis=0)
+    k = int(np.argmax(extents))
+    if abs(up[k]) < 0.5 and extents[k] > LYING * np.ptp(mesh.points @ up):
+        return (f"{mesh.name}: cannot propose markers, not a standing humanoid: {error}; the "
+                f"body lies along {'XYZ'[k]}: if that is its up axis, pass --up +{'XYZ'[k]} or "
+                f"--up -{'XYZ'[k]} (or set the stage's upAxis)")
     what = _CLICK.get(error.part) or ", ".join(n for n in PROPOSED_NAMES[:6] if n not in given.names)
     return (f"{mesh.name}: cannot propose markers, not a standing humanoid: {error}; click "
             f"{what} … and pass --markers FILE.json")

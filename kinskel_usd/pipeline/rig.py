@@ -47,8 +47,8 @@ from ..geometry.bone_heat import bone_heat_weights, heat_surface, skeleton_bones
 from ..geometry.contraction import contract as contract_surface
 from ..geometry.correspondence import TRUNK_DEPTHS, place_joints
 from ..geometry.frames import joint_frames
-from ..geometry.humanoid_tree import (attach_unplaced, named_link_gaps, named_parents,
-                                      tree_faults)
+from ..geometry.humanoid_tree import (STANDING_TILT, attach_unplaced, named_link_gaps,
+                                      named_parents, tree_faults, trunk_tilt)
 from ..geometry.humanoid_roles import humanoid_roles
 from ..geometry.inside import InsideGrid
 from ..geometry.proxy import body_proxy
@@ -190,7 +190,26 @@ def tree(mesh, surface, contracted, placement, markers, roles, *, options):
         child, parent, what = faults[0]
         raise ImplausibleRigError(f"{mesh.name}: the tree hangs joint {names[child]!r} from "
                                   f"{names[parent]!r}: {what}; nothing was written")
+    _check_standing(mesh, roles, positions, placement.axes.up)
     return JointTree(labels, links, root, parents, topological_order(parents, root))
+
+
+def _check_standing(mesh, roles, positions, up):
+    """A body whose trunk does not stand on the up axis (lying, upside down) is refused,
+    naming the axis it does stand on."""
+    tilt = trunk_tilt(roles, positions, up)
+    if tilt is None or tilt[0] <= STANDING_TILT:
+        return
+    degrees, direction = tilt
+    k = int(np.argmax(np.abs(direction)))
+    axis = ("+" if direction[k] > 0 else "-") + "XYZ"[k]
+    told = np.asarray(up, float)
+    j = int(np.argmax(np.abs(told)))
+    raise ImplausibleRigError(
+        f"{mesh.name}: the body stands along {axis}, {degrees:.0f} degrees from the up axis "
+        f"{'+' if told[j] > 0 else '-'}{'XYZ'[j]} (hips to head): lying or upside down, its "
+        f"joints' frames would point the wrong way; pass --up {axis} (or set the stage's "
+        "upAxis); nothing was written")
 
 
 def frames(placement, joints, *, options):

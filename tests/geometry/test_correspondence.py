@@ -115,6 +115,34 @@ def test_far_marker_warns():
                      joint_roles(["LeftLeg"]), up=UP)
 
 
+def test_a_marker_put_inside_the_body_is_the_joint_and_one_on_it_is_placed_inside():
+    """A marker deep inside (a locator from another rig) stays where it was put, unwarned;
+    one on the skin is placed inside, as ever."""
+    import warnings
+
+    points, triangles = capped_cylinder()
+    contracted = contract(points, triangles).vertices
+    inside, skin = np.array([0.3, 5.0, 0.2]), np.array([0.0, 5.0, 1.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        placed = place_joints(points, triangles, contracted, np.array([inside, skin]),
+                              joint_roles(["LeftLeg", "LeftFoot"]), up=UP)
+    assert placed.methods[0] == "inside" and np.array_equal(placed.positions[0], inside)
+    assert placed.methods[1] != "inside" and np.linalg.norm(placed.positions[1] - skin) > 0.5
+
+
+def test_markers_at_the_true_joints_give_the_true_joints():
+    """The sample humanoid's true joints given as markers (inside the body) are its rig."""
+    from kinskel_usd.model import Markers
+    from kinskel_usd.pipeline.rig import rig_mesh
+
+    body, markers, truth = sample_humanoid()
+    names = tuple(n for n in markers.names if n in truth)
+    rig = rig_mesh(body, Markers(names, np.array([truth[n] for n in names])), up=UP)
+    placed = dict(zip(rig.skeleton.names, rig.skeleton.positions))
+    assert max(np.linalg.norm(placed[n] - truth[n]) for n in names) < 1e-6
+
+
 def test_the_ball_of_the_foot_lies_back_from_the_toe_tip_towards_the_ankle():
     from kinskel_usd.geometry.feet import BALL_SHARE, ball_of_the_foot
 
