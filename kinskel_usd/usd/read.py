@@ -98,16 +98,28 @@ def choose_mesh(stage, mesh_path=None):
         if len(found) == 1:
             prim, reason = found[0], ONLY_MESH
         else:
-            sizes = [_body_size(p) for p in found]
-            largest = max(range(len(found)), key=sizes.__getitem__)  # (closed, size) pairs
-            prim, closed = found[largest], sizes[largest][0]
-            reason = (f"the largest {'closed ' if closed else ''}mesh of {len(found)} "
+            # a proxy or guide mesh (a viewport stand-in, a collision hull) or a hidden one is
+            # not the body while a mesh that renders is there
+            drawn = [p for p in found if _renders(p)] or found
+            sizes = [_body_size(p) for p in drawn]
+            largest = max(range(len(drawn)), key=sizes.__getitem__)  # (closed, size) pairs
+            prim, closed = drawn[largest], sizes[largest][0]
+            among = (f"{len(drawn)} that render (of {len(found)})" if len(drawn) < len(found)
+                     else f"{len(found)}")
+            reason = (f"the largest {'closed ' if closed else ''}mesh of {among} "
                       f"({'none is closed: by area' if not closed else 'by enclosed volume'}); "
                       "name another with --mesh")
     if prim.IsInstanceProxy() or prim.IsInPrototype():
         raise BadInputError(f"{where}: mesh <{prim.GetPath()}> is inside an instance; make it "
                             "uninstanced (rigged characters must not be instanced)")
     return prim, reason
+
+
+def _renders(prim):
+    """Whether a mesh is drawn in a render: visible, of the default or render purpose."""
+    imageable = UsdGeom.Imageable(prim)
+    return (imageable.ComputeVisibility() != UsdGeom.Tokens.invisible
+            and imageable.ComputePurpose() in (UsdGeom.Tokens.default_, UsdGeom.Tokens.render))
 
 
 def _body_size(prim):

@@ -49,6 +49,23 @@ def test_the_largest_closed_mesh_is_the_body_and_the_choice_is_reported(characte
     assert any("</Prop/Box> is not under the SkelRoot" in m for m in messages)
 
 
+def test_a_proxy_or_hidden_mesh_larger_than_the_body_is_not_taken_for_it():
+    """A viewport proxy hull and a hidden helper, both closed and larger than the body: the
+    body is the mesh that renders; the proxy is bound with it."""
+    body, markers, _ = sample_humanoid()
+    stage = Usd.Stage.CreateInMemory()
+    build_asset(stage, "Char", [MeshPart("Body", body)], markers, up_axis="Y", meters_per_unit=1)
+    hull = trimesh.creation.box(extents=(1.6, 1.9, 0.5))
+    hull.apply_translation(body.points.mean(axis=0))
+    UsdGeom.Imageable(define_mesh(stage, "/Char/Proxy", _part("Proxy", hull))).CreatePurposeAttr(
+        UsdGeom.Tokens.proxy)
+    UsdGeom.Imageable(define_mesh(stage, "/Char/Helper", _part("Helper", hull))).MakeInvisible()
+    with pytest.warns(UserWarning, match="largest closed mesh of 1 that render"):
+        result = kinskel_usd.rig(stage)
+    assert result.mesh_path == "/Char/Body"
+    assert "/Char/Proxy" in result.report["bound_meshes"]
+
+
 def test_every_mesh_under_the_root_is_bound_and_the_file_passes(character):
     stage, _, _, _, path = character
     assert_valid_usdskel(path)
