@@ -136,7 +136,14 @@ def bind_mesh(prim, skeleton_path, to_skeleton, weights):
             warnings.warn(f"typeless prim <{ancestor}> became a Scope so that UsdSkel finds the "
                           "meshes under it")
     binding = UsdSkel.BindingAPI.Apply(prim)
+    before = [t for t in binding.GetSkeletonRel().GetTargets() if t != skeleton_path]
+    if before:
+        warnings.warn(f"mesh <{prim.GetPath()}> was bound to <{before[0]}>; now bound to "
+                      f"<{skeleton_path}>")
     binding.CreateSkeletonRel().SetTargets([skeleton_path])
+    order = binding.GetJointsAttr()
+    if order.HasAuthoredValue():  # another rig's joint order for the indices: ours now
+        order.Set(UsdSkel.Skeleton(stage.GetPrimAtPath(skeleton_path)).GetJointsAttr().Get())
     k = weights.indices.shape[1]
     binding.CreateJointIndicesPrimvar(False, k).Set(
         Vt.IntArray.FromNumpy(weights.indices.astype(np.int32).ravel()))

@@ -147,12 +147,58 @@ def test_a_body_split_into_meshes_gets_the_whole_bodys_proposed_markers():
     assert np.abs(split.positions - alone.positions).max() < 1e-6 * np.ptp(body.points[:, 1])
 
 
+def _pose(stage, rig, local):
+    """Bind an animation of one frame holding ``local`` (joint-local matrices) to the rig."""
+    from scipy.spatial.transform import Rotation
+
+    skel = UsdSkel.Skeleton(stage.GetPrimAtPath(rig.skeleton_path))
+    anim = UsdSkel.Animation.Define(stage, skel.GetPath().AppendChild("Turn"))
+    anim.CreateJointsAttr(skel.GetJointsAttr().Get())
+    anim.CreateTranslationsAttr(Vt.Vec3fArray.FromNumpy(local[:, :3, 3].astype(np.float32)))
+    anim.CreateRotationsAttr(Vt.QuatfArray.FromNumpy(
+        Rotation.from_matrix(local[:, :3, :3]).as_quat().astype(np.float32)))
+    anim.CreateScalesAttr(Vt.Vec3hArray([Gf.Vec3h(1, 1, 1)] * len(local)))
+    UsdSkel.BindingAPI.Apply(skel.GetPrim()).CreateAnimationSourceRel().SetTargets([anim.GetPath()])
+
+
+def test_a_mesh_bound_by_another_rig_is_rigged_anew_and_skins_as_a_fresh_one(tmp_path):
+    """The body bound to another tool's skeleton, with its own ``skel:joints`` order and six
+    influences: rigged again, the mesh's joint order is the new skeleton's (left as it was,
+    the new indices went through the old order, and the file failed the checks), and
+    UsdSkel skins it in a turned pose as it skins a fresh rig."""
+    body, markers, _ = sample_humanoid()
+    fresh = Usd.Stage.CreateInMemory()
+    build_asset(fresh, "Char", [MeshPart("Body", body)], markers, up_axis="Y", meters_per_unit=1)
+    alone = kinskel_usd.rig(fresh)
+    stage = Usd.Stage.CreateInMemory()
+    build_asset(stage, "Char", [MeshPart("Body", body)], markers, up_axis="Y", meters_per_unit=1)
+    other = UsdSkel.Skeleton.Define(stage, "/Char/Rig")
+    other.CreateJointsAttr(Vt.TokenArray(["root", "root/a"]))
+    other.CreateBindTransformsAttr(Vt.Matrix4dArray([Gf.Matrix4d(1)] * 2))
+    other.CreateRestTransformsAttr(Vt.Matrix4dArray([Gf.Matrix4d(1)] * 2))
+    binding = UsdSkel.BindingAPI.Apply(stage.GetPrimAtPath("/Char/Body"))
+    binding.CreateSkeletonRel().SetTargets([other.GetPath()])
+    binding.CreateJointsAttr(Vt.TokenArray(["root/a", "root"]))
+    count = len(body.points)
+    binding.CreateJointIndicesPrimvar(False, 6).Set(Vt.IntArray([1] * (6 * count)))
+    binding.CreateJointWeightsPrimvar(False, 6).Set(Vt.FloatArray(([1.0] + [0.0] * 5) * count))
+    with pytest.warns(UserWarning, match="was bound to </Char/Rig>; now bound to </Char/Skel>"):
+        again = kinskel_usd.rig(stage)
+    path = tmp_path / "again.usda"
+    stage.GetRootLayer().Export(str(path))
+    assert_valid_usdskel(path)
+    local, _ = turned_pose(alone.skeleton, {"LeftUpLeg": ("X", -40), "Spine1": ("Y", 25)})
+    for each, rig in ((fresh, alone), (stage, again)):
+        _pose(each, rig, local)
+    time = Usd.TimeCode.Default()
+    assert np.abs(_skinned(stage, "/Char/Body", again.skeleton_path, time)
+                  - _skinned(fresh, "/Char/Body", alone.skeleton_path, time)).max() < 1e-5
+
+
 def test_a_body_split_into_meshes_rigs_as_the_whole_body_does():
     """The sample humanoid cut across into three meshes: rigged as one body, to the whole
     body's joints, and skinned by UsdSkel in a turned pose, every part's points land where
     the whole mesh's do."""
-    from scipy.spatial.transform import Rotation
-
     body, markers, _ = sample_humanoid()
     pieces = _split_in_three(body)
     whole = Usd.Stage.CreateInMemory()
@@ -166,14 +212,7 @@ def test_a_body_split_into_meshes_rigs_as_the_whole_body_does():
     assert np.abs(result.skeleton.bind_transforms - alone.skeleton.bind_transforms).max() < 1e-6
     local, _ = turned_pose(result.skeleton, {"LeftUpLeg": ("X", -40), "Spine1": ("Y", 25)})
     for stage, rig in ((whole, alone), (split, result)):
-        skel = UsdSkel.Skeleton(stage.GetPrimAtPath(rig.skeleton_path))
-        anim = UsdSkel.Animation.Define(stage, "/Char/Skel/Turn")
-        anim.CreateJointsAttr(skel.GetJointsAttr().Get())
-        anim.CreateTranslationsAttr(Vt.Vec3fArray.FromNumpy(local[:, :3, 3].astype(np.float32)))
-        anim.CreateRotationsAttr(Vt.QuatfArray.FromNumpy(
-            Rotation.from_matrix(local[:, :3, :3]).as_quat().astype(np.float32)))
-        anim.CreateScalesAttr(Vt.Vec3hArray([Gf.Vec3h(1, 1, 1)] * len(local)))
-        UsdSkel.BindingAPI.Apply(skel.GetPrim()).CreateAnimationSourceRel().SetTargets([anim.GetPath()])
+        _pose(stage, rig, local)
     rest = np.array(UsdGeom.Mesh(whole.GetPrimAtPath("/Char/Body")).GetPointsAttr().Get(), dtype=np.float64)
     posed = dict(zip(map(tuple, np.round(rest, 5)),
                      _skinned(whole, "/Char/Body", alone.skeleton_path, Usd.TimeCode.Default())))
