@@ -50,6 +50,15 @@ def validate_stage(stage, *, usdz=False):
     return sorted(problems, key=lambda p: p.severity != "error")
 
 
+def rig_errors(stage, skeleton_path, meshes):
+    """The errors in what a rig authored: its Skeleton, and the bindings of the meshes it
+    bound (checked before the file is written, so that a rig that fails them never is)."""
+    problems = _skeleton(stage.GetPrimAtPath(skeleton_path))
+    for prim in meshes:
+        problems += _binding(prim)
+    return [p for p in problems if p.severity == "error"]
+
+
 def _stock(stage, usdz):
     registry = UsdValidation.ValidationRegistry()
     names = [m.name for m in registry.GetAllValidatorMetadata()

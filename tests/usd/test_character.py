@@ -222,3 +222,27 @@ def test_a_body_split_into_meshes_rigs_as_the_whole_body_does():
         moved = _skinned(split, mesh, result.skeleton_path, Usd.TimeCode.Default())
         expected = np.array([posed[tuple(p)] for p in np.round(points, 5)])
         assert np.abs(moved - expected).max() < 1e-4, mesh
+
+
+def test_a_rig_that_fails_its_own_checks_is_not_written(tmp_path, monkeypatch):
+    """A defect in what the rig authored (here injected: a joint order on the mesh naming
+    two joints the skeleton lacks) stops the rig before the file is written."""
+    from kinskel_usd.errors import KinskelError
+    from kinskel_usd.usd import character as authoring
+
+    body, markers, _ = sample_humanoid()
+    stage = Usd.Stage.CreateNew(str(tmp_path / "body.usda"))
+    build_asset(stage, "Char", [MeshPart("Body", body)], markers, up_axis="Y", meters_per_unit=1)
+    stage.GetRootLayer().Save()
+    written = authoring.write_character_rig
+
+    def broken(stage, body, rig, parts=None):
+        done = written(stage, body, rig, parts)
+        UsdSkel.BindingAPI(body).CreateJointsAttr(Vt.TokenArray(["a", "b"]))
+        return done
+
+    monkeypatch.setattr(authoring, "write_character_rig", broken)
+    with pytest.raises(KinskelError, match="fails its own checks .*</Char/Body> joint indices "
+                                           "outside 0..1.*nothing was written"):
+        kinskel_usd.rig_file(tmp_path / "body.usda", tmp_path / "rigged.usda")
+    assert not (tmp_path / "rigged.usda").exists()
