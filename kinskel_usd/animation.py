@@ -36,6 +36,7 @@ def pose_file(input_path, output_path, turns, *, skeleton=None, time=1.0, overwr
     from .motion.pose import turned_pose
     from .usd.output import check_output_path, save_layer, stage_to_write
     from .usd.read import find_skeleton, read_skeleton
+    from .usd.validate import authored_animation
     from .usd.write import set_playback, write_animation
 
     check_output_path(output_path, inputs=[input_path], overwrite=overwrite)
@@ -52,6 +53,7 @@ def pose_file(input_path, output_path, turns, *, skeleton=None, time=1.0, overwr
             raise BadInputError(f"joint {joint!r}: axis must be X, Y or Z, got {axis!r}")
     local, _ = turned_pose(rig, turns)
     path = write_animation(stage, prim, local[None], [float(time)], name="Pose")
+    authored_animation(stage, path)
     set_playback(stage, time, time)
     save_layer(stage.GetRootLayer(), output_path)
     report = {"input": str(input_path), "output": str(output_path), "animation": str(path),
@@ -104,6 +106,7 @@ def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleto
     from .motion.bvh import Motion, read_bvh
     from .motion.retarget import retarget as retarget_motion
     from .usd.read import find_skeleton, read_skeleton, up_vector
+    from .usd.validate import authored_animation
     from .usd.write import set_playback, write_animation
 
     step = progress or (lambda done, total, message: None)
@@ -130,6 +133,7 @@ def retarget(stage, motion, *, joint_map=None, fps=None, in_place=False, skeleto
     times = [float(t) for t in range(1, len(moved.local) + 1)]
     step(2, 3, f"writing {len(times)} frames")
     path = write_animation(stage, prim, moved.local, times, world=moved.world)
+    authored_animation(stage, path)
     step(3, 3, "done")
     set_playback(stage, times[0], times[-1], moved.fps)
     report = dict(moved.report)

@@ -14,7 +14,7 @@ import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
-from .errors import BadInputError, KinskelError, NotHumanoidError
+from .errors import BadInputError, NotHumanoidError
 from .files import write_text
 from .marker_files import read_markers_json
 from .mesh_files import GLTF_SUFFIXES, read_mesh_file
@@ -118,16 +118,12 @@ def author_rig(stage, body, result):
     :func:`rig_result` takes as ``written``."""
     from .usd.character import record_markers, write_character_rig
 
-    from .usd.read import stage_name
-    from .usd.validate import rig_errors
+    from .usd.validate import authored_rig
 
     started = time.perf_counter()
     paths, bound, skipped = write_character_rig(stage, body.prim, result, body.parts)
     record_markers(stage, body.prim, result.markers)
-    errors = rig_errors(stage, paths.skeleton, [body.prim] + list(bound))
-    if errors:
-        raise KinskelError(f"{stage_name(stage)}: the rig as authored fails its own checks "
-                           f"({errors[0].line()}); nothing was written")
+    authored_rig(stage, paths.skeleton, [body.prim] + list(bound))
     return paths, bound, skipped, time.perf_counter() - started
 
 

@@ -10,9 +10,11 @@ from dataclasses import dataclass
 import numpy as np
 from pxr import Sdf, Tf, Usd, UsdGeom, UsdSkel, UsdValidation
 
+from ..errors import KinskelError
 from ..skeleton_tree import forward_kinematics
 from .convert import matrix_from_usd
 from .query import sampled_at
+from .read import stage_name
 
 #: Joint weights of a point may sum to 1 within this.
 WEIGHT_SUM_TOLERANCE = 1e-3
@@ -50,13 +52,26 @@ def validate_stage(stage, *, usdz=False):
     return sorted(problems, key=lambda p: p.severity != "error")
 
 
-def rig_errors(stage, skeleton_path, meshes):
-    """The errors in what a rig authored: its Skeleton, and the bindings of the meshes it
-    bound (checked before the file is written, so that a rig that fails them never is)."""
+def authored_rig(stage, skeleton_path, meshes):
+    """Raise if what a rig just authored, its Skeleton and the bindings of the meshes it
+    bound, fails the checks (before its file is written, so that such a rig never is)."""
     problems = _skeleton(stage.GetPrimAtPath(skeleton_path))
     for prim in meshes:
         problems += _binding(prim)
-    return [p for p in problems if p.severity == "error"]
+    _raise_errors(stage, problems, "the rig")
+
+
+def authored_animation(stage, path):
+    """Raise if the SkelAnimation at ``path``, just authored, fails the checks (before its
+    file is written)."""
+    _raise_errors(stage, _animation(stage.GetPrimAtPath(path)), "the animation")
+
+
+def _raise_errors(stage, problems, what):
+    errors = [p for p in problems if p.severity == "error"]
+    if errors:
+        raise KinskelError(f"{stage_name(stage)}: {what} as authored fails its own checks "
+                           f"({errors[0].line()}); nothing was written")
 
 
 def _stock(stage, usdz):

@@ -208,3 +208,27 @@ def test_spine_and_neck_follow_the_source_chains(retargeted):
                                 report["source_up"], [(a, b)])
         bound = 5.0 if "walk" in clip else 11.0
         assert angles.mean() <= bound, (a, b)
+
+
+def test_an_animation_that_fails_its_own_checks_is_not_written(rigged, tmp_path, monkeypatch):
+    """A defect in what the retarget authored (here injected: rotations for one joint fewer
+    than the skeleton has) stops it before the file is written."""
+    from pxr import Vt
+
+    from kinskel_usd.errors import KinskelError
+    from kinskel_usd.usd import write
+
+    _, rig = rigged
+    authored = write.write_animation
+
+    def broken(stage, skeleton_prim, local, times, **options):
+        path = authored(stage, skeleton_prim, local, times, **options)
+        rotations = UsdSkel.Animation(stage.GetPrimAtPath(path)).GetRotationsAttr()
+        rotations.Set(Vt.QuatfArray(list(rotations.Get(times[0]))[:-1]), times[0])
+        return path
+
+    monkeypatch.setattr(write, "write_animation", broken)
+    with pytest.raises(KinskelError, match="the animation as authored fails its own checks "
+                                           ".*rotations.*nothing was written"):
+        kinskel_usd.retarget_file(rig, MOTION / CLIPS[0], tmp_path / "moved.usda")
+    assert not (tmp_path / "moved.usda").exists()
