@@ -90,8 +90,8 @@ def read_body(stage, *, markers=None, mesh=None, options=None, up=None):
     from .usd.read import read_markers, stage_name, up_vector
 
     name = stage_name(stage)
-    prim, choice, parts, polygons = body_mesh(stage, mesh)
     found = _markers(markers) if markers is not None else read_markers(stage)
+    prim, choice, parts, polygons = body_mesh(stage, mesh, found.positions)
     if (options or RigOptions()).propose == "never" and len(found) < MIN_MARKERS:
         raise BadInputError(f"{name}: {len(found)} joint marker(s) found; a skeleton needs "
                             f"at least {MIN_MARKERS} (add marker prims or pass "

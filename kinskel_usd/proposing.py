@@ -126,8 +126,8 @@ def _inputs(stage_or_mesh, markers, mesh, up):
         stage = open_stage(stage_or_mesh)
     if not hasattr(stage, "GetPseudoRoot"):
         raise TypeError("propose_markers takes a Usd.Stage, a PolygonMesh or a USD file path")
-    prim, _, _, polygons = body_mesh(stage, mesh)
     given = _given(markers) if markers is not None else read_markers(stage)
+    prim, _, _, polygons = body_mesh(stage, mesh, given.positions)
     return polygons, given, np.asarray(up_vector(stage) if up is None else up, float), stage, prim
 
 

@@ -12,7 +12,7 @@ import numpy as np
 from pxr import UsdGeom
 
 from .query import sampled_at
-from .read import ONLY_MESH, choose_mesh, meshes, read_mesh
+from .read import ONLY_MESH, choose_mesh, meshes, read_mesh, renders
 from .write import skel_root_path, write_rig
 
 
@@ -40,20 +40,21 @@ def _character(stage, body):
 def character_meshes(stage, body):
     """``(others, skipped)``: the meshes bound with ``body`` and those left unbound (warned)."""
     others, skipped = _character(stage, body)
-    root = skel_root_path(body)
-    for prim in skipped:
-        warnings.warn(f"mesh <{prim.GetPath()}> is not under the SkelRoot <{root}> of the "
-                      "body; left unbound")
+    if skipped:
+        names = ", ".join(f"<{p.GetPath()}>" for p in skipped[:3]) + (" …" if len(skipped) > 3 else "")
+        warnings.warn(f"{len(skipped)} mesh(es) not under the SkelRoot <{skel_root_path(body)}> "
+                      f"of the body left unbound: {names}")
     return others, skipped
 
 
 def body_parts(stage, body):
     """The meshes the rig is made on, as ``(prim, PolygonMesh in world space)`` pairs, the
-    body first: the body alone, or the body and every mesh bound with it when the body
-    holds less than ``BODY_SHARE`` of their surface (see there)."""
+    body first: the body alone, or the body and every mesh bound with it that renders (not
+    a proxy, guide or hidden one) when the body holds less than ``BODY_SHARE`` of their
+    surface (see there)."""
     from ..geometry.surface import triangle_areas, triangulate
 
-    others, _ = _character(stage, body)
+    others = [p for p in _character(stage, body)[0] if renders(p)]  # not a proxy hull
     parts = [(prim, read_mesh(prim)[0]) for prim in [body] + others]
     if not others:
         return parts
@@ -62,9 +63,10 @@ def body_parts(stage, body):
     return parts[:1] if areas[0] >= BODY_SHARE * sum(areas) else parts
 
 
-def body_mesh(stage, mesh=None):
+def body_mesh(stage, mesh=None, markers=None):
     """What a rig or a proposal is made on: ``(prim, choice, parts, polygons)``, the body
-    mesh (:func:`~kinskel_usd.usd.read.choose_mesh`) and why it was chosen, its
+    mesh (:func:`~kinskel_usd.usd.read.choose_mesh`, near ``markers``, world positions,
+    when given) and why it was chosen, its
     :func:`body_parts`, and their polygons as one mesh. Warns when the body was chosen
     among several meshes or is made of several.
 
@@ -73,7 +75,7 @@ def body_mesh(stage, mesh=None):
     BadInputError
         As ``choose_mesh`` does, and for a mesh no SkelRoot can hold.
     """
-    prim, choice = choose_mesh(stage, mesh)
+    prim, choice = choose_mesh(stage, mesh, markers)
     if mesh is None and choice != ONLY_MESH:
         warnings.warn(f"body mesh: <{prim.GetPath()}>, {choice}")
     skel_root_path(prim)  # a mesh no SkelRoot can hold fails before any work

@@ -70,9 +70,11 @@ def meshes(stage):
 ONLY_MESH = "the only mesh"
 
 
-def choose_mesh(stage, mesh_path=None):
+def choose_mesh(stage, mesh_path=None, markers=None):
     """The body mesh: the prim at ``mesh_path``, else the stage's only mesh, else its
-    largest closed mesh (by enclosed volume; by area when none is closed).
+    largest closed mesh (by enclosed volume; by area when none is closed) among those that
+    render and, given ``markers`` (world positions, ``(k, 3)``), among those whose bounding
+    boxes hold the most of them (a character beside props, or beside other characters).
 
     Returns
     -------
@@ -100,12 +102,14 @@ def choose_mesh(stage, mesh_path=None):
         else:
             # a proxy or guide mesh (a viewport stand-in, a collision hull) or a hidden one is
             # not the body while a mesh that renders is there
-            drawn = [p for p in found if _renders(p)] or found
+            drawn = [p for p in found if renders(p)] or found
+            among = f"{len(drawn)} that render (of {len(found)})" if len(drawn) < len(found) else f"{len(found)}"
+            drawn, held = _holding_markers(drawn, markers)
+            if held:
+                among = f"{len(drawn)} holding {held} of the {len(markers)} markers"
             sizes = [_body_size(p) for p in drawn]
             largest = max(range(len(drawn)), key=sizes.__getitem__)  # (closed, size) pairs
             prim, closed = drawn[largest], sizes[largest][0]
-            among = (f"{len(drawn)} that render (of {len(found)})" if len(drawn) < len(found)
-                     else f"{len(found)}")
             reason = (f"the largest {'closed ' if closed else ''}mesh of {among} "
                       f"({'none is closed: by area' if not closed else 'by enclosed volume'}); "
                       "name another with --mesh")
@@ -115,7 +119,34 @@ def choose_mesh(stage, mesh_path=None):
     return prim, reason
 
 
-def _renders(prim):
+#: A marker within this share of a mesh's size outside its bounding box is on it.
+MARKER_REACH = 0.05
+
+
+def _holding_markers(candidates, markers):
+    """``(meshes, count)``: the candidates whose bounding boxes hold the most markers, and
+    how many; all of them and 0 when no box holds one (or no markers are given)."""
+    if markers is None or len(markers) == 0:
+        return candidates, 0
+    markers = np.asarray(markers, dtype=np.float64)
+    cache = UsdGeom.BBoxCache(Usd.TimeCode.Default(), [UsdGeom.Tokens.default_,
+                                                       UsdGeom.Tokens.render])
+    counts = []
+    for prim in candidates:
+        box = cache.ComputeWorldBound(prim).ComputeAlignedRange()
+        if box.IsEmpty():
+            counts.append(0)
+            continue
+        low, high = np.array(box.GetMin()), np.array(box.GetMax())
+        grow = MARKER_REACH * float(np.linalg.norm(high - low))
+        counts.append(int(((markers >= low - grow) & (markers <= high + grow)).all(axis=1).sum()))
+    best = max(counts)
+    if best == 0:
+        return candidates, 0
+    return [p for p, c in zip(candidates, counts) if c == best], best
+
+
+def renders(prim):
     """Whether a mesh is drawn in a render: visible, of the default or render purpose."""
     imageable = UsdGeom.Imageable(prim)
     return (imageable.ComputeVisibility() != UsdGeom.Tokens.invisible

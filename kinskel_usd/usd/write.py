@@ -42,12 +42,14 @@ def joint_paths(names, parents):
 
 def skel_root_path(mesh_prim):
     """Where the SkelRoot holding the mesh is or will be: an existing SkelRoot ancestor,
-    else the mesh's top-level ancestor.
+    else the highest ancestor that holds the character alone: the mesh's top-level
+    ancestor, or, in a scene (``/World/Chars/Hero/Body`` beside ``/World/Props``), the
+    highest one below it whose meshes all reach into the body's bounding box.
 
     Raises
     ------
     BadInputError
-        If the mesh is a root prim, or its top-level ancestor is a prim of another kind.
+        If the mesh is a root prim, or that ancestor is a prim of another kind.
     """
     stage = mesh_prim.GetStage()
     for ancestor in mesh_prim.GetPath().GetAncestorsRange():
@@ -57,11 +59,45 @@ def skel_root_path(mesh_prim):
     if path.GetParentPath() == Sdf.Path.absoluteRootPath:
         raise BadInputError(f"mesh <{path}> is a root prim; put it under an Xform so that a "
                             "SkelRoot can hold it")
-    top = stage.GetPrimAtPath(path.GetPrefixes()[0])
+    holder = _character_holder(mesh_prim)
+    top = stage.GetPrimAtPath(holder)
     if top.GetTypeName() not in GROUPING_TYPES:
         raise BadInputError(f"<{top.GetPath()}> (a {top.GetTypeName()}) holds mesh <{path}>; only an "
                             "Xform or Scope can become its SkelRoot")
     return top.GetPath()
+
+
+#: A mesh reaching this far (a share of the body's size) outside the body's bounding box
+#: is still the character's (hair, a cape, a floor under the feet).
+CHARACTER_REACH = 0.1
+
+
+def _character_holder(mesh_prim):
+    """The highest ancestor of the mesh (its top-level one at most) under which every mesh
+    overlaps the body's bounding box, grown by ``CHARACTER_REACH`` of its size."""
+    stage = mesh_prim.GetStage()
+    cache = UsdGeom.BBoxCache(Usd.TimeCode.Default(), [UsdGeom.Tokens.default_,
+                                                       UsdGeom.Tokens.render,
+                                                       UsdGeom.Tokens.proxy])
+    body = cache.ComputeWorldBound(mesh_prim).ComputeAlignedRange()
+    if body.IsEmpty():
+        return mesh_prim.GetPath().GetPrefixes()[0]
+    low, high = np.array(body.GetMin()), np.array(body.GetMax())
+    grow = CHARACTER_REACH * float(np.linalg.norm(high - low))
+    low, high = low - grow, high + grow
+    for ancestor in mesh_prim.GetPath().GetPrefixes()[:-1]:  # the top-level one first
+        others = [p for p in Usd.PrimRange(stage.GetPrimAtPath(ancestor))
+                  if p.IsA(UsdGeom.Mesh) and p != mesh_prim]
+        if all(_overlaps(cache.ComputeWorldBound(p).ComputeAlignedRange(), low, high)
+               for p in others):
+            return ancestor
+    return mesh_prim.GetPath().GetParentPath()
+
+
+def _overlaps(box, low, high):
+    if box.IsEmpty():
+        return True  # nothing to say it lies elsewhere
+    return bool((np.array(box.GetMin()) <= high).all() and (np.array(box.GetMax()) >= low).all())
 
 
 def skel_root_for(mesh_prim):

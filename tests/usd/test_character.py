@@ -1,4 +1,6 @@
 """A whole character: the body and its other meshes bound to one skeleton."""
+import warnings
+
 import numpy as np
 import pytest
 import trimesh
@@ -42,26 +44,32 @@ def character(tmp_path_factory):
 def test_the_largest_closed_mesh_is_the_body_and_the_choice_is_reported(character):
     _, result, _, messages, _ = character
     assert result.mesh_path == "/Char/Body"
-    assert "largest closed mesh of 4" in result.report["body_choice"]
+    assert "largest closed mesh of 1 holding 19 of the 19 markers" in result.report["body_choice"]
     assert any("body mesh: </Char/Body>" in m for m in messages)
     assert result.report["bound_meshes"] == ["/Char/Body", "/Char/Eye", "/Char/Clothes/Belt"]
     assert result.report["unbound_meshes"] == ["/Prop/Box"]
-    assert any("</Prop/Box> is not under the SkelRoot" in m for m in messages)
+    assert any("1 mesh(es) not under the SkelRoot </Char> of the body left unbound: </Prop/Box>" in m
+               for m in messages)
 
 
 def test_a_proxy_or_hidden_mesh_larger_than_the_body_is_not_taken_for_it():
-    """A viewport proxy hull and a hidden helper, both closed and larger than the body: the
-    body is the mesh that renders; the proxy is bound with it."""
-    body, markers, _ = sample_humanoid()
+    """A viewport proxy hull and a hidden helper, both closed and larger than the body, and
+    no markers to tell: the body is the mesh that renders, rigged alone from proposals; the
+    proxy is bound with it."""
+    body, _, _ = sample_humanoid()
     stage = Usd.Stage.CreateInMemory()
-    build_asset(stage, "Char", [MeshPart("Body", body)], markers, up_axis="Y", meters_per_unit=1)
+    build_asset(stage, "Char", [MeshPart("Body", body)], None, up_axis="Y", meters_per_unit=1)
     hull = trimesh.creation.box(extents=(1.6, 1.9, 0.5))
     hull.apply_translation(body.points.mean(axis=0))
     UsdGeom.Imageable(define_mesh(stage, "/Char/Proxy", _part("Proxy", hull))).CreatePurposeAttr(
         UsdGeom.Tokens.proxy)
     UsdGeom.Imageable(define_mesh(stage, "/Char/Helper", _part("Helper", hull))).MakeInvisible()
-    with pytest.warns(UserWarning, match="largest closed mesh of 1 that render"):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         result = kinskel_usd.rig(stage)
+    said = [str(w.message) for w in caught]
+    assert any("largest closed mesh of 1 that render (of 3)" in m for m in said), said
+    assert not any("made of" in m for m in said), said  # the hulls are not parts of the body
     assert result.mesh_path == "/Char/Body"
     assert "/Char/Proxy" in result.report["bound_meshes"]
 
@@ -246,3 +254,37 @@ def test_a_rig_that_fails_its_own_checks_is_not_written(tmp_path, monkeypatch):
                                            "outside 0..1.*nothing was written"):
         kinskel_usd.rig_file(tmp_path / "body.usda", tmp_path / "rigged.usda")
     assert not (tmp_path / "rigged.usda").exists()
+
+
+def test_a_character_in_a_scene_gets_a_skelroot_of_its_own(tmp_path):
+    """``/World/Chars/Hero/Body`` beside another character and a crate larger than either:
+    the body is the mesh the markers are on, the SkelRoot the highest prim that holds the
+    hero alone, and the others are left as they are."""
+    from kinskel_usd.usd.asset import define_markers
+
+    body, markers, _ = sample_humanoid()
+    stage = Usd.Stage.CreateInMemory()
+    for path in ("/World", "/World/Chars", "/World/Chars/Hero", "/World/Chars/Villain", "/World/Props"):
+        UsdGeom.Xform.Define(stage, path)
+    stage.SetDefaultPrim(stage.GetPrimAtPath("/World"))
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+    define_mesh(stage, "/World/Chars/Hero/Body", MeshPart("Body", body))
+    villain = PolygonMesh(body.points + [3.0, 0.0, 0.0], body.face_counts, body.face_indices)
+    define_mesh(stage, "/World/Chars/Villain/Body", MeshPart("Body", villain))
+    crate = trimesh.creation.box(extents=(1.0, 1.0, 1.0))
+    crate.apply_translation([-3.0, 0.5, 0.0])
+    define_mesh(stage, "/World/Props/Crate", _part("Crate", crate))
+    define_markers(stage, "/World/Chars/Hero", markers)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = kinskel_usd.rig(stage)
+    said = [str(w.message) for w in caught]
+    assert result.mesh_path == "/World/Chars/Hero/Body"
+    assert result.report["skel_root"] == "/World/Chars/Hero"
+    assert result.report["bound_meshes"] == ["/World/Chars/Hero/Body"]
+    assert any("2 mesh(es) not under the SkelRoot </World/Chars/Hero>" in m for m in said), said
+    assert stage.GetPrimAtPath("/World").GetTypeName() == "Xform"
+    path = tmp_path / "scene.usda"
+    stage.GetRootLayer().Export(str(path))
+    assert_valid_usdskel(path)
