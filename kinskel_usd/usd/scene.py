@@ -26,8 +26,8 @@ def scene_of(stage, *, mesh=None):
     without one) and ``fps``; ``markers`` {name: [x, y, z]}; ``up`` the stage's up axis
     letter.
     """
-    prim, _ = choose_mesh(stage, mesh)
     found = read_markers(stage)
+    prim, _ = choose_mesh(stage, mesh, found.positions)
     out = {**_as_it_stands(prim), "others": [],
            "markers": {n: p.tolist() for n, p in zip(found.names, found.positions)},
            "joints": [], "parents": [], "bind": [], "frames": [],
