@@ -156,7 +156,7 @@ def record_markers(stage, body, markers):
     """The markers a rig was made from, as marker prims on the stage, so the output shows
     what made it (and can be rigged again): prims of the same joints moved where the rig
     took them (a markers file's positions), the others (a file's, proposed ones, with their
-    source and confidence) made under the asset's root."""
+    source and confidence) made under the character's SkelRoot (or where it will be)."""
     from ..model import Markers
     from .asset import define_markers, move_markers
     from .read import read_markers
@@ -165,8 +165,7 @@ def record_markers(stage, body, markers):
     at = dict(zip(present.names, present.positions))
     moved = {n: p for n, p in zip(markers.names, markers.positions)
              if n in at and not np.allclose(at[n], p, rtol=0, atol=1e-9 * max(1.0, np.abs(p).max()))}
-    default = stage.GetDefaultPrim()
-    root = default.GetPath() if default else body.GetPath().GetPrefixes()[0]
+    root = skel_root_path(body)  # with the character, not at a scene's default prim
     if moved:
         move_markers(stage, moved, root)
     new = [j for j, name in enumerate(markers.names) if name not in at]

@@ -260,6 +260,7 @@ def test_a_character_in_a_scene_gets_a_skelroot_of_its_own(tmp_path):
     """``/World/Chars/Hero/Body`` beside another character and a crate larger than either:
     the body is the mesh the markers are on, the SkelRoot the highest prim that holds the
     hero alone, and the others are left as they are."""
+    from kinskel_usd.model import Markers
     from kinskel_usd.usd.asset import define_markers
 
     body, markers, _ = sample_humanoid()
@@ -275,16 +276,20 @@ def test_a_character_in_a_scene_gets_a_skelroot_of_its_own(tmp_path):
     crate = trimesh.creation.box(extents=(1.0, 1.0, 1.0))
     crate.apply_translation([-3.0, 0.5, 0.0])
     define_mesh(stage, "/World/Props/Crate", _part("Crate", crate))
-    define_markers(stage, "/World/Chars/Hero", markers)
+    define_markers(stage, "/World/Chars/Hero", Markers(markers.names[1:], markers.positions[1:]))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        result = kinskel_usd.rig(stage)
+        result = kinskel_usd.rig(stage, options=kinskel_usd.RigOptions(propose="missing"))
     said = [str(w.message) for w in caught]
     assert result.mesh_path == "/World/Chars/Hero/Body"
     assert result.report["skel_root"] == "/World/Chars/Hero"
     assert result.report["bound_meshes"] == ["/World/Chars/Hero/Body"]
     assert any("2 mesh(es) not under the SkelRoot </World/Chars/Hero>" in m for m in said), said
+    assert any("holding 18 of the 18 markers" in m for m in said), said
     assert stage.GetPrimAtPath("/World").GetTypeName() == "Xform"
+    # the hips, left unmarked, proposed and written with the character, not under /World
+    assert stage.GetPrimAtPath("/World/Chars/Hero/Markers/Hips")
+    assert not stage.GetPrimAtPath("/World/Markers")
     path = tmp_path / "scene.usda"
     stage.GetRootLayer().Export(str(path))
     assert_valid_usdskel(path)
