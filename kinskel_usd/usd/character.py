@@ -21,6 +21,9 @@ from .write import skel_root_path, write_rig
 #: RobotExpressive's largest part holds 20 % of its 19 meshes' surface, the Quaternius
 #: body 99.6 % beside its eyes and brows): the rig is made on all of them together.
 BODY_SHARE = 0.5
+#: A piece whose open rim lies within this share of the body's size of the body's own
+#: open rim continues it (a head cut off at the neck): the rig is made on both.
+SEAM_TOLERANCE = 0.005
 
 
 def _character(stage, body):
@@ -49,18 +52,26 @@ def character_meshes(stage, body):
 
 def body_parts(stage, body):
     """The meshes the rig is made on, as ``(prim, PolygonMesh in world space)`` pairs, the
-    body first: the body alone, or the body and every mesh bound with it that renders (not
-    a proxy, guide or hidden one) when the body holds less than ``BODY_SHARE`` of their
-    surface (see there)."""
+    body first: every mesh bound with it that renders (not a proxy, guide or hidden one)
+    when the body holds less than ``BODY_SHARE`` of their surface (see there); else the
+    body and the meshes that continue it across an open seam (a head, hands or feet
+    exported as meshes of their own: :mod:`~kinskel_usd.geometry.seams`)."""
+    from ..geometry.seams import continues, rim_points
     from ..geometry.surface import triangle_areas, triangulate
 
     others = [p for p in _character(stage, body)[0] if renders(p)]  # not a proxy hull
     parts = [(prim, read_mesh(prim)[0]) for prim in [body] + others]
     if not others:
         return parts
-    areas = [float(triangle_areas(p.points, triangulate(p.face_counts, p.face_indices)[0]).sum())
-             for _, p in parts]
-    return parts[:1] if areas[0] >= BODY_SHARE * sum(areas) else parts
+    triangles = [triangulate(p.face_counts, p.face_indices)[0] for _, p in parts]
+    areas = [float(triangle_areas(p.points, t).sum()) for (_, p), t in zip(parts, triangles)]
+    if areas[0] < BODY_SHARE * sum(areas):
+        return parts
+    points = parts[0][1].points
+    rim = rim_points(points, triangles[0])
+    tolerance = SEAM_TOLERANCE * float(np.linalg.norm(np.ptp(points, axis=0)))
+    return parts[:1] + [part for part, t in zip(parts[1:], triangles[1:])
+                        if continues(rim, part[1].points, t, tolerance)]
 
 
 def body_mesh(stage, mesh=None, markers=None):
@@ -91,8 +102,9 @@ def body_mesh(stage, mesh=None, markers=None):
                              if count > 1 else ""))
     if len(parts) == 1:
         return prim, choice, parts, parts[0][1]
-    warnings.warn(f"the body is made of {len(parts)} meshes (<{prim.GetPath()}> holds "
-                  "less than half their surface): rigged as one")
+    others = ", ".join(f"<{part.GetPath()}>" for part, _ in parts[1:4]) + (" …" if len(parts) > 4 else "")
+    warnings.warn(f"the body is made of {len(parts)} meshes (<{prim.GetPath()}> and {others}): "
+                  "rigged as one")
     # messages about the joined body name all of it, not the part chosen among them
     name = f"<{skel_root_path(prim)}> ({len(parts)} meshes)"
     return prim, choice, parts, joined([part for _, part in parts], name)

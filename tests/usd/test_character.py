@@ -293,3 +293,36 @@ def test_a_character_in_a_scene_gets_a_skelroot_of_its_own(tmp_path):
     path = tmp_path / "scene.usda"
     stage.GetRootLayer().Export(str(path))
     assert_valid_usdskel(path)
+
+
+def test_a_head_exported_as_a_mesh_of_its_own_is_rigged_with_the_body():
+    """The sample cut at the neck into a body (most of the surface) and a head: the head
+    continues the body across the open seam, so both are rigged as one, to the whole
+    mesh's joints, marked or proposed (the head's joint had been 9.7 % of the height off,
+    and proposing refused the neck)."""
+    from kinskel_usd.geometry.surface import triangulate
+
+    body, markers, truth = sample_humanoid()
+    triangles, _ = triangulate(body.face_counts, body.face_indices)
+    above = body.points[triangles].mean(axis=1)[:, 1] >= truth["Neck"][1] + 0.02
+
+    def part(name, keep):
+        used = np.unique(triangles[keep])
+        index = np.full(len(body.points), -1)
+        index[used] = np.arange(len(used))
+        return MeshPart(name, PolygonMesh(body.points[used], np.full(keep.sum(), 3),
+                                          index[triangles[keep]].ravel()))
+
+    for given in (markers, None):
+        rigs = []
+        for parts in ([MeshPart("Body", PolygonMesh(body.points, np.full(len(triangles), 3),
+                                                    triangles.ravel()))],
+                      [part("Body", ~above), part("Head", above)]):
+            stage = Usd.Stage.CreateInMemory()
+            build_asset(stage, "Char", parts, given, up_axis="Y", meters_per_unit=1)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                rigs.append(kinskel_usd.rig(stage))
+        whole, split = rigs
+        assert split.report["body_parts"] == ["/Char/Body", "/Char/Head"]
+        assert np.abs(split.skeleton.positions - whole.skeleton.positions).max() < 1e-6
