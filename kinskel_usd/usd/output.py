@@ -95,7 +95,7 @@ def _export(layer, filename):
 def stage_to_write(input_path, output_path, layer=False):
     """A stage whose root layer becomes the output: the input flattened (everything it
     composes to), or with ``layer`` a new layer that sublayers the input, so that only the
-    new opinions are written (see :func:`point_sublayer`)."""
+    new opinions are written (see :func:`sublayer_path`)."""
     from .read import open_stage
 
     source = open_stage(input_path)
@@ -106,6 +106,7 @@ def stage_to_write(input_path, output_path, layer=False):
         # input's own doc instead, so outputs leak no local paths and match in any folder
         root.TransferContent(source.Flatten())
         root.documentation = source.GetRootLayer().documentation
+        _reanchor_assets(root, source, Path(output_path).resolve().parent)
         return Usd.Stage.Open(root)
     root.subLayerPaths.append(str(Path(input_path).resolve()))  # relative once saved
     stage = Usd.Stage.Open(root)
@@ -120,11 +121,42 @@ def stage_to_write(input_path, output_path, layer=False):
     return stage
 
 
-def point_sublayer(stage, input_path, output_path, layer=False):
-    """Make a ``layer`` output's sublayer path relative to where the output is written."""
-    if layer:
-        stage.GetRootLayer().subLayerPaths[0] = os.path.relpath(
-            Path(input_path).resolve(), Path(output_path).resolve().parent)
+def _reanchor_assets(flat, source, folder):
+    """Asset paths the input gave relative to its layers (``./tex/skin.png``), which
+    flattening made absolute, made relative to the output's ``folder`` again, so that the
+    output names no local path and moves with its files; absolute and resolver paths stay
+    as they were authored."""
+    def relative(authored):
+        text = authored.path if hasattr(authored, "path") else str(authored)
+        return bool(text) and not os.path.isabs(text) and ":" not in text.split("/")[0]
+
+    def moved(value):
+        if os.path.isabs(value.path):
+            return Sdf.AssetPath(os.path.relpath(value.path, folder).replace(os.sep, "/"))
+        return value
+
+    def visit(path):
+        if not path.IsPropertyPath():
+            return
+        spec = flat.GetAttributeAtPath(path)
+        if spec is None or spec.typeName not in (Sdf.ValueTypeNames.Asset, Sdf.ValueTypeNames.AssetArray):
+            return
+        attribute = source.GetAttributeAtPath(path)
+        stack = attribute.GetPropertyStack(Usd.TimeCode.Default()) if attribute else []
+        authored = next((s.default for s in stack if s.HasDefaultValue()), None)
+        if authored is None or not spec.HasDefaultValue():
+            return
+        if spec.typeName == Sdf.ValueTypeNames.Asset and relative(authored):
+            spec.default = moved(spec.default)
+        elif spec.typeName == Sdf.ValueTypeNames.AssetArray and any(relative(a) for a in authored):
+            spec.default = Sdf.AssetPathArray([moved(a) for a in spec.default])
+
+    flat.Traverse(Sdf.Path.absoluteRootPath, visit)
+
+
+def sublayer_path(input_path, output_path):
+    """A ``layer`` output's path to its input, relative to where the output is written."""
+    return os.path.relpath(Path(input_path).resolve(), Path(output_path).resolve().parent)
 
 
 def output_stage(input_path, output_path, *, inputs=None, overwrite=False, layer=False):
@@ -142,12 +174,15 @@ def save_output(stage, input_path, output_path, layer=False, digest=None):
     """Write the stage's root layer to ``output_path`` atomically, a ``layer`` output's
     sublayer path made relative to it, the ``digest`` of its inputs (see
     :func:`kinskel_usd.files.inputs_digest`) in its customLayerData."""
-    point_sublayer(stage, input_path, output_path, layer)
+    root = stage.GetRootLayer()
+    if layer:  # edited apart from the open stage, which would try to load the new path
+        root = layer_copy(root)  # from where it is and warn (a layer is small to copy)
+        root.subLayerPaths[0] = sublayer_path(input_path, output_path)
     if digest:
-        data = dict(stage.GetRootLayer().customLayerData)
+        data = dict(root.customLayerData)
         data[DIGEST_KEY] = digest
-        stage.GetRootLayer().customLayerData = data
-    save_layer(stage.GetRootLayer(), output_path, source=None if layer else input_path)
+        root.customLayerData = data
+    save_layer(root, output_path, source=None if layer else input_path)
 
 
 def recorded_digest(path):

@@ -86,3 +86,44 @@ def test_retarget_takes_the_skeleton_the_message_asks_for(sample, tmp_path, caps
     assert "name one with --skeleton" in capsys.readouterr().err
     assert main(["--quiet", "retarget", str(two), str(clip), "-o", str(tmp_path / "a.usda"),
                  "--skeleton", str(skeleton.GetPath())]) == 0
+
+
+def test_a_texture_the_input_names_relatively_is_named_relatively_from_the_output(sample, tmp_path):
+    """A shot referencing ``assets/body.usda``, whose material names ``./tex/skin.png``, and
+    one absolute path: the flattened output, written in another folder, names the texture
+    relatively from there (flattening had made it absolute: a local path) and keeps the
+    absolute one; a ``--layer`` output sublayers the shot, and usd-core says nothing."""
+    import subprocess
+    import sys
+
+    from pxr import Sdf, Usd, UsdShade
+
+    (tmp_path / "assets" / "tex").mkdir(parents=True)
+    (tmp_path / "assets" / "tex" / "skin.png").write_bytes(b"")
+    shutil.copy(sample, tmp_path / "assets" / "body.usda")
+    body = Usd.Stage.Open(str(tmp_path / "assets" / "body.usda"))
+    shader = UsdShade.Shader.Define(body, "/Humanoid/Looks/Skin/Tex")
+    shader.CreateInput("file", Sdf.ValueTypeNames.Asset).Set(Sdf.AssetPath("./tex/skin.png"))
+    shader.CreateInput("fallback", Sdf.ValueTypeNames.Asset).Set(Sdf.AssetPath("/library/grey.png"))
+    body.Save()
+    shot = Usd.Stage.CreateNew(str(tmp_path / "shot.usda"))
+    prim = shot.DefinePrim("/Humanoid")
+    prim.GetReferences().AddReference("./assets/body.usda")
+    shot.SetDefaultPrim(prim)
+    shot.SetMetadata("upAxis", "Y")
+    shot.SetMetadata("metersPerUnit", 1.0)
+    shot.Save()
+    (tmp_path / "out").mkdir()
+    for flags, name in (([], "rigged.usda"), (["--layer"], "layer.usda")):
+        done = subprocess.run([sys.executable, "-m", "kinskel_usd", "--quiet", "rig",
+                               str(tmp_path / "shot.usda"), "-o", str(tmp_path / "out" / name),
+                               *flags], capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0 and done.stderr == "", done.stderr
+        rigged = Usd.Stage.Open(str(tmp_path / "out" / name))
+        inputs = UsdShade.Shader(rigged.GetPrimAtPath("/Humanoid/Looks/Skin/Tex"))
+        skin = inputs.GetInput("file").Get()
+        assert skin.resolvedPath == str((tmp_path / "assets" / "tex" / "skin.png").resolve())
+        assert inputs.GetInput("fallback").Get().path == "/library/grey.png"
+        if not flags:
+            assert skin.path == "../assets/tex/skin.png"
+            assert str(tmp_path) not in (tmp_path / "out" / name).read_text()
