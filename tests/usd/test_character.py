@@ -122,21 +122,33 @@ def test_the_eyeball_follows_the_head_and_the_belt_the_hips(character):
 def _split_in_three(body):
     """The body cut across into three meshes (each under half the surface, as a robot's
     parts are): legs, middle and top."""
+    height = _centre_heights(body)
+    low, high = np.quantile(height, [0.33, 0.66])
+    return _cut(body, {"Legs": height < low, "Middle": (height >= low) & (height < high),
+                       "Top": height >= high})
+
+
+def _centre_heights(body):
+    """The height of each of the body's triangles' centres (its polygons fanned)."""
     from kinskel_usd.geometry.surface import triangulate
 
     triangles, _ = triangulate(body.face_counts, body.face_indices)
-    height = body.points[triangles].mean(axis=1)[:, 1]
-    low, high = np.quantile(height, [0.33, 0.66])
-    pieces = {"Legs": height < low, "Middle": (height >= low) & (height < high), "Top": height >= high}
+    return body.points[triangles].mean(axis=1)[:, 1]
 
-    def part(name, keep):
+
+def _cut(body, pieces):
+    """The body as meshes of its own, one per ``{name: mask of its triangles}``."""
+    from kinskel_usd.geometry.surface import triangulate
+
+    triangles, _ = triangulate(body.face_counts, body.face_indices)
+    parts = []
+    for name, keep in pieces.items():
         used = np.unique(triangles[keep])
         index = np.full(len(body.points), -1)
         index[used] = np.arange(len(used))
-        return MeshPart(name, PolygonMesh(body.points[used], np.full(keep.sum(), 3),
-                                          index[triangles[keep]].ravel()))
-
-    return [part(n, k) for n, k in pieces.items()]
+        parts.append(MeshPart(name, PolygonMesh(body.points[used], np.full(keep.sum(), 3),
+                                                index[triangles[keep]].ravel())))
+    return parts
 
 
 def test_a_body_split_into_meshes_gets_the_whole_bodys_proposed_markers():
@@ -300,24 +312,12 @@ def test_a_head_exported_as_a_mesh_of_its_own_is_rigged_with_the_body():
     continues the body across the open seam, so both are rigged as one, to the whole
     mesh's joints, marked or proposed (the head's joint had been 9.7 % of the height off,
     and proposing refused the neck)."""
-    from kinskel_usd.geometry.surface import triangulate
-
     body, markers, truth = sample_humanoid()
-    triangles, _ = triangulate(body.face_counts, body.face_indices)
-    above = body.points[triangles].mean(axis=1)[:, 1] >= truth["Neck"][1] + 0.02
-
-    def part(name, keep):
-        used = np.unique(triangles[keep])
-        index = np.full(len(body.points), -1)
-        index[used] = np.arange(len(used))
-        return MeshPart(name, PolygonMesh(body.points[used], np.full(keep.sum(), 3),
-                                          index[triangles[keep]].ravel()))
-
+    above = _centre_heights(body) >= truth["Neck"][1] + 0.02
     for given in (markers, None):
         rigs = []
-        for parts in ([MeshPart("Body", PolygonMesh(body.points, np.full(len(triangles), 3),
-                                                    triangles.ravel()))],
-                      [part("Body", ~above), part("Head", above)]):
+        for parts in (_cut(body, {"Body": np.ones(len(above), dtype=bool)}),
+                      _cut(body, {"Body": ~above, "Head": above})):
             stage = Usd.Stage.CreateInMemory()
             build_asset(stage, "Char", parts, given, up_axis="Y", meters_per_unit=1)
             with warnings.catch_warnings():
