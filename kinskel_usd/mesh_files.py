@@ -52,7 +52,8 @@ def read_mesh_file(path):
     Returns
     -------
     list of MeshPart
-        One part for an OBJ file; one per primitive of each mesh node for glTF.
+        One part per object of an OBJ file (its ``o`` lines; one part without them), one per
+        primitive of each mesh node for glTF.
 
     Raises
     ------
@@ -64,7 +65,7 @@ def read_mesh_file(path):
         raise BadInputError(f"{path}: no such file")
     suffix = path.suffix.lower()
     if suffix == ".obj":
-        return [_read_obj(path)]
+        return _read_obj(path)
     if suffix == ".off":
         return [_read_off(path)]
     if suffix in GLTF_SUFFIXES:
@@ -90,6 +91,7 @@ def _obj_index(token, count, path, line):
 def _read_obj(path):
     points, uvs, normals = [], [], []
     counts, corners, uv_corners, normal_corners = [], [], [], []
+    objects = []  # (name, first face) where each ``o`` line starts one
     try:
         text = path.read_text(encoding="utf-8", errors="replace")
     except OSError as error:
@@ -106,6 +108,8 @@ def _read_obj(path):
                 uvs.append([float(x) for x in parts[1:3]])
             elif key == "vn":
                 normals.append([float(x) for x in parts[1:4]])
+            elif key == "o":
+                objects.append((" ".join(parts[1:]) or f"object{len(objects)}", len(counts)))
             elif key == "f":
                 face = [c.split("/") for c in parts[1:]]
                 if len(face) < 3:
@@ -123,12 +127,42 @@ def _read_obj(path):
             raise BadInputError(f"{path}:{number}: cannot read {raw.strip()[:60]!r}") from None
     if not counts:
         raise BadInputError(f"{path}: no faces")
-    mesh = PolygonMesh(np.array(points, float), np.array(counts), np.array(corners), name=str(path))
-    uv_corners, normal_corners = np.array(uv_corners), np.array(normal_corners)
-    uv = FacePrimvar(np.array(uvs, float), uv_corners) if uvs and (uv_corners >= 0).all() else None
-    normal = (FacePrimvar(np.array(normals, float), normal_corners)
-              if normals and (normal_corners >= 0).all() else None)
-    return MeshPart(path.stem, mesh, uv, normal)
+    arrays = (np.array(points, float), np.array(uvs, float), np.array(normals, float),
+              np.array(counts), np.array(corners), np.array(uv_corners), np.array(normal_corners))
+    spans = [(name, first) for name, first in objects if first < len(counts)]
+    if len(spans) <= 1:  # no objects, or one: the whole file, named after it
+        return [_obj_part(path, path.stem, arrays, 0, len(counts), whole=True)]
+    spans = ([(path.stem, 0)] if spans[0][1] > 0 else []) + spans  # faces before the first o
+    ends = [first for _, first in spans[1:]] + [len(counts)]
+    return [_obj_part(path, name, arrays, first, end)
+            for (name, first), end in zip(spans, ends) if end > first]
+
+
+def _obj_part(path, name, arrays, first, end, whole=False):
+    """The faces ``first:end`` of an OBJ file as a part with the points, UVs and normals
+    they use (all of them for the ``whole`` file, as it was authored)."""
+    points, uvs, normals, counts, corners, uv_corners, normal_corners = arrays
+    starts = np.concatenate([[0], np.cumsum(counts)])
+    span = slice(starts[first], starts[end])
+    counts, corners = counts[first:end], corners[span]
+    uv_corners, normal_corners = uv_corners[span], normal_corners[span]
+    if not whole:
+        used, corners = np.unique(corners, return_inverse=True)
+        points = points[used]
+    mesh = PolygonMesh(points, counts, corners.ravel(), name=f"{path}:{name}" if not whole else str(path))
+    return MeshPart(name, mesh, _obj_primvar(uvs, uv_corners, whole),
+                    _obj_primvar(normals, normal_corners, whole))
+
+
+def _obj_primvar(values, corners, whole):
+    """A face-varying primvar from an OBJ's values and the part's corners into them; None
+    when some corner has none."""
+    if not len(values) or not (corners >= 0).all():
+        return None
+    if whole:
+        return FacePrimvar(values, corners)
+    used, local = np.unique(corners, return_inverse=True)
+    return FacePrimvar(values[used], local.ravel())
 
 
 def _read_off(path):

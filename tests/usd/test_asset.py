@@ -119,3 +119,32 @@ def test_a_mesh_at_the_stage_root_is_refused():
     mesh.CreateFaceVertexIndicesAttr(box.faces.ravel().tolist())
     with pytest.raises(BadInputError, match="is a root prim"):
         kinskel_usd.rig(lonely, markers={"Hips": [0, 0, 0.5], "Spine": [0, 0.4, 0.5]})
+
+
+def test_obj_objects_become_meshes_of_their_own(tmp_path):
+    """An OBJ with ``o`` objects (a body and its eyes, as Blender writes them): one part per
+    object, with the points, UVs and normals its faces use, each corner's values as in the
+    file."""
+    from kinskel_usd.mesh_files import read_mesh_file
+
+    cube = trimesh.creation.box()
+    eye = trimesh.creation.box(extents=(0.1, 0.1, 0.1))
+    eye.apply_translation([0, 0, 2])
+    lines = []
+    for o, mesh in (("Body", cube), ("Eye_L", eye)):
+        start = sum(1 for line in lines if line.startswith("v "))
+        lines.append(f"o {o}")
+        lines += [f"v {x} {y} {z}" for x, y, z in mesh.vertices]
+        lines += [f"vt {0.1 * k} {0.2 * k}" for k in range(len(mesh.vertices))]
+        lines += [f"f {a + 1 + start}/{a + 1 + start} {b + 1 + start}/{b + 1 + start} "
+                  f"{c + 1 + start}/{c + 1 + start}" for a, b, c in mesh.faces]
+    (tmp_path / "char.obj").write_text("\n".join(lines) + "\n")
+    body, eye_part = read_mesh_file(tmp_path / "char.obj")
+    assert (body.name, eye_part.name) == ("Body", "Eye_L")
+    assert len(body.mesh.points) == len(cube.vertices) and len(eye_part.mesh.points) == len(eye.vertices)
+    assert np.allclose(eye_part.mesh.points[eye_part.mesh.face_indices], eye.vertices[eye.faces.ravel()])
+    values = [0.1 * k for k in range(len(eye.vertices))]
+    assert np.allclose(eye_part.uvs.values[eye_part.uvs.indices][:, 0], np.take(values, eye.faces.ravel()))
+    kinskel_usd.import_mesh(tmp_path / "char.obj", tmp_path / "char.usda")
+    _, meshes = _mesh(tmp_path / "char.usda")
+    assert sorted(str(m.GetPath()) for m in meshes) == ["/char/Body", "/char/Eye_L"]
