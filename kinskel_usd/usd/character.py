@@ -44,10 +44,14 @@ def character_meshes(stage, body):
     """``(others, skipped)``: the meshes bound with ``body`` and those left unbound (warned)."""
     others, skipped = _character(stage, body)
     if skipped:
-        names = ", ".join(f"<{p.GetPath()}>" for p in skipped[:3]) + (" …" if len(skipped) > 3 else "")
         warnings.warn(f"{len(skipped)} mesh(es) not under the SkelRoot <{skel_root_path(body)}> "
-                      f"of the body left unbound: {names}")
+                      f"of the body left unbound: {_some(skipped)}")
     return others, skipped
+
+
+def _some(prims, shown=3):
+    """The first ``shown`` prims' paths, for a message."""
+    return ", ".join(f"<{p.GetPath()}>" for p in prims[:shown]) + (" …" if len(prims) > shown else "")
 
 
 def body_parts(stage, body):
@@ -102,9 +106,8 @@ def body_mesh(stage, mesh=None, markers=None):
                              if count > 1 else ""))
     if len(parts) == 1:
         return prim, choice, parts, parts[0][1]
-    others = ", ".join(f"<{part.GetPath()}>" for part, _ in parts[1:4]) + (" …" if len(parts) > 4 else "")
-    warnings.warn(f"the body is made of {len(parts)} meshes (<{prim.GetPath()}> and {others}): "
-                  "rigged as one")
+    warnings.warn(f"the body is made of {len(parts)} meshes (<{prim.GetPath()}> and "
+                  f"{_some([part for part, _ in parts[1:]])}): rigged as one")
     # messages about the joined body name all of it, not the part chosen among them
     name = f"<{skel_root_path(prim)}> ({len(parts)} meshes)"
     return prim, choice, parts, joined([part for _, part in parts], name)
@@ -158,10 +161,9 @@ def _settle_sampled_points(stage, prims):
         points = UsdGeom.Mesh(prim).GetPointsAttr()
         points.Set(points.Get(time))
         times += points.GetTimeSamples()
-    if times and not stage.HasAuthoredTimeCodeRange():
-        set_playback(stage, min(times), max(times))
-    elif times:
-        set_playback(stage, stage.GetStartTimeCode(), stage.GetEndTimeCode())
+    if times:  # the stage's own range kept; the rates made explicit where missing
+        set_playback(stage, *((stage.GetStartTimeCode(), stage.GetEndTimeCode())
+                              if stage.HasAuthoredTimeCodeRange() else (min(times), max(times))))
 
 
 def record_markers(stage, body, markers):

@@ -21,6 +21,22 @@ def sampled_at(prim):
     return Usd.TimeCode(samples[0]) if samples else Usd.TimeCode.Default()
 
 
+def box_cache(*purposes):
+    """A bounding-box cache at the default time, counting prims of these purposes."""
+    return UsdGeom.BBoxCache(Usd.TimeCode.Default(), list(purposes))
+
+
+def grown_box(cache, prim, share):
+    """``(low, high)``: the prim's world-space bounding box grown on every side by
+    ``share`` of its diagonal; None for an empty one."""
+    box = cache.ComputeWorldBound(prim).ComputeAlignedRange()
+    if box.IsEmpty():
+        return None
+    low, high = np.array(box.GetMin()), np.array(box.GetMax())
+    grow = share * float(np.linalg.norm(high - low))
+    return low - grow, high + grow
+
+
 def world_matrix(prim, time=Usd.TimeCode.Default()):
     """The prim's local-to-world transform as a column-vector ``(4, 4)`` ndarray."""
     return matrix_from_usd(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(time))

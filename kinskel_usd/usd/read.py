@@ -9,7 +9,7 @@ from pxr import Sdf, Tf, Usd, UsdGeom
 from ..errors import BadInputError
 from ..model import AUTO, USER, Markers, PolygonMesh
 from .convert import matrix_from_usd, transform_points
-from .query import sampled_at, world_matrix
+from .query import box_cache, grown_box, sampled_at, world_matrix
 from .schema import CONFIDENCE_ATTR, JOINT_ATTR, SOURCE_ATTR, is_marker
 
 
@@ -129,17 +129,12 @@ def _holding_markers(candidates, markers):
     if markers is None or len(markers) == 0:
         return candidates, 0
     markers = np.asarray(markers, dtype=np.float64)
-    cache = UsdGeom.BBoxCache(Usd.TimeCode.Default(), [UsdGeom.Tokens.default_,
-                                                       UsdGeom.Tokens.render])
+    cache = box_cache(UsdGeom.Tokens.default_, UsdGeom.Tokens.render)
     counts = []
     for prim in candidates:
-        box = cache.ComputeWorldBound(prim).ComputeAlignedRange()
-        if box.IsEmpty():
-            counts.append(0)
-            continue
-        low, high = np.array(box.GetMin()), np.array(box.GetMax())
-        grow = MARKER_REACH * float(np.linalg.norm(high - low))
-        counts.append(int(((markers >= low - grow) & (markers <= high + grow)).all(axis=1).sum()))
+        box = grown_box(cache, prim, MARKER_REACH)
+        counts.append(0 if box is None else
+                      int(((markers >= box[0]) & (markers <= box[1])).all(axis=1).sum()))
     best = max(counts)
     if best == 0:
         return candidates, 0

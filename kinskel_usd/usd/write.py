@@ -17,7 +17,7 @@ from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel, Vt
 from ..errors import BadInputError
 from ..skeleton_tree import local_from_world
 from .convert import matrices_to_usd, matrix_from_usd, matrix_to_usd, transform_points
-from .query import sampled_at, skinned_points, world_matrix
+from .query import box_cache, grown_box, sampled_at, skinned_points, world_matrix
 
 #: Prim types a SkelRoot may replace (they are grouping prims with no data of their own).
 GROUPING_TYPES = ("", "Xform", "Scope")
@@ -76,28 +76,22 @@ def _character_holder(mesh_prim):
     """The highest ancestor of the mesh (its top-level one at most) under which every mesh
     overlaps the body's bounding box, grown by ``CHARACTER_REACH`` of its size."""
     stage = mesh_prim.GetStage()
-    cache = UsdGeom.BBoxCache(Usd.TimeCode.Default(), [UsdGeom.Tokens.default_,
-                                                       UsdGeom.Tokens.render,
-                                                       UsdGeom.Tokens.proxy])
-    body = cache.ComputeWorldBound(mesh_prim).ComputeAlignedRange()
-    if body.IsEmpty():
+    cache = box_cache(UsdGeom.Tokens.default_, UsdGeom.Tokens.render, UsdGeom.Tokens.proxy)
+    body = grown_box(cache, mesh_prim, CHARACTER_REACH)
+    if body is None:
         return mesh_prim.GetPath().GetPrefixes()[0]
-    low, high = np.array(body.GetMin()), np.array(body.GetMax())
-    grow = CHARACTER_REACH * float(np.linalg.norm(high - low))
-    low, high = low - grow, high + grow
     for ancestor in mesh_prim.GetPath().GetPrefixes()[:-1]:  # the top-level one first
         others = [p for p in Usd.PrimRange(stage.GetPrimAtPath(ancestor))
                   if p.IsA(UsdGeom.Mesh) and p != mesh_prim]
-        if all(_overlaps(cache.ComputeWorldBound(p).ComputeAlignedRange(), low, high)
-               for p in others):
+        if all(_overlaps(grown_box(cache, p, 0.0), body) for p in others):
             return ancestor
     return mesh_prim.GetPath().GetParentPath()
 
 
-def _overlaps(box, low, high):
-    if box.IsEmpty():
+def _overlaps(box, body):
+    if box is None:
         return True  # nothing to say it lies elsewhere
-    return bool((np.array(box.GetMin()) <= high).all() and (np.array(box.GetMax()) >= low).all())
+    return bool((box[0] <= body[1]).all() and (box[1] >= body[0]).all())
 
 
 def skel_root_for(mesh_prim):
