@@ -125,6 +125,12 @@ class RigOptions:
             raise BadInputError(f"max_influences must be 1..16, got {self.max_influences!r}")
 
 
+def axis_name(vector):
+    """The axis a direction lies nearest, as ``"+Z"`` or ``"-X"`` (see :func:`axis_vector`)."""
+    k = max(range(3), key=lambda i: abs(float(vector[i])))
+    return ("+" if vector[k] > 0 else "-") + "XYZ"[k]
+
+
 def axis_vector(text):
     """``"+Z"``, ``"-x"``, ``"Y"`` -> the unit vector along that axis, as a tuple."""
     from .errors import BadInputError

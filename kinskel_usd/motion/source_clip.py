@@ -20,6 +20,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .. import naming
+from ..options import axis_name
 from .bvh import world_transforms
 from .joint_map import body_sides, limb_roles
 
@@ -89,7 +90,7 @@ def source_facts(motion, *, up=None, units=None, reference_frame=None):
     if up is None:
         up = found_up
         if not sure:
-            notes.append(f"the clip's up axis is unsure (taken as {_axis_name(up)}); pass "
+            notes.append(f"the clip's up axis is unsure (taken as {axis_name(up)}); pass "
                          "--source-up to say it")
     up = np.asarray(up, dtype=np.float64)
     motion = _decide_root_positions(motion, world, up, roles)
@@ -192,8 +193,3 @@ def _below(joint, ancestor, parents):
             return True
         joint = parents[joint]
     return False
-
-
-def _axis_name(axis):
-    k = int(np.argmax(np.abs(axis)))
-    return ("+" if axis[k] > 0 else "-") + "XYZ"[k]

@@ -58,7 +58,7 @@ from ..geometry.skinning import (closest_on_surface, interpolated_weights,
                                  parts_follow_one_bone, rigid_weights)
 from ..geometry.surface import enclosed_volume, is_closed, prepare_surface
 from ..model import AUTO, Markers, MeshRig, PolygonMesh, RigReport, Skeleton, SkinWeights
-from ..options import RigOptions
+from ..options import RigOptions, axis_name
 from ..skeleton_tree import reindexed, topological_order
 from .proposal import complete_markers, marker_roles
 from .runner import Stage, recorded_warnings, run_stages
@@ -201,14 +201,10 @@ def _check_standing(mesh, roles, positions, up):
     if tilt is None or tilt[0] <= STANDING_TILT:
         return
     degrees, direction = tilt
-    k = int(np.argmax(np.abs(direction)))
-    axis = ("+" if direction[k] > 0 else "-") + "XYZ"[k]
-    told = np.asarray(up, float)
-    j = int(np.argmax(np.abs(told)))
     raise ImplausibleRigError(
-        f"{mesh.name}: the body stands along {axis}, {degrees:.0f} degrees from the up axis "
-        f"{'+' if told[j] > 0 else '-'}{'XYZ'[j]} (hips to head): lying or upside down, its "
-        f"joints' frames would point the wrong way; pass --up {axis} (or set the stage's "
+        f"{mesh.name}: the body stands along {axis_name(direction)}, {degrees:.0f} degrees from "
+        f"the up axis {axis_name(up)} (hips to head): lying or upside down, its joints' frames "
+        f"would point the wrong way; pass --up {axis_name(direction)} (or set the stage's "
         "upAxis); nothing was written")
 
 
