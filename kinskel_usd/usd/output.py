@@ -148,8 +148,9 @@ def _reanchor_assets(flat, source, folder):
             return
         if spec.typeName == Sdf.ValueTypeNames.Asset and relative(authored):
             spec.default = moved(spec.default)
-        elif spec.typeName == Sdf.ValueTypeNames.AssetArray and any(relative(a) for a in authored):
-            spec.default = Sdf.AssetPathArray([moved(a) for a in spec.default])
+        elif spec.typeName == Sdf.ValueTypeNames.AssetArray and len(authored) == len(spec.default):
+            spec.default = Sdf.AssetPathArray([moved(a) if relative(given) else a
+                                               for given, a in zip(authored, spec.default)])
 
     flat.Traverse(Sdf.Path.absoluteRootPath, visit)
 
