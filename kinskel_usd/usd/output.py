@@ -47,13 +47,40 @@ def save_layer(layer, path, *, source=None):
             with tempfile.TemporaryDirectory(dir=path.resolve().parent,
                                              prefix=f".{path.name}.") as folder:
                 staging = os.path.join(folder, path.stem + ".usdc")
-                _export(layer, staging)
                 from pxr import UsdUtils  # only here: it costs 25 ms to import (UsdShade with it)
-                if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(staging), temporary):
+
+                # the layer's relative paths (textures, a sublayered input) are relative to
+                # the output's folder, not the staging one: anchored there, the package
+                # takes the files in
+                copy = layer_copy(layer)
+                named = []
+                UsdUtils.ModifyAssetPaths(copy, lambda asset: named.append(
+                    _anchored(asset, path.resolve().parent)) or named[-1])
+                missing = [a for a in named if os.path.isabs(a) and not os.path.isfile(a)]
+                if missing:
+                    raise KinskelError(f"{path}: could not package usdz: {len(missing)} file(s) "
+                                       f"it names are missing: {', '.join(missing[:3])}")
+                _export(copy, staging)
+                try:
+                    packed = UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(staging), temporary)
+                except Tf.ErrorException as error:  # a file it names that cannot be read
+                    message = " ".join(str(error).split()).rsplit(" : ", 1)[-1].strip("'")
+                    raise KinskelError(f"{path}: could not package usdz: {message}") from None
+                if not packed:
                     raise KinskelError(f"{path}: could not package usdz")
             fix_zip_times(temporary)
         else:
             _export(layer, temporary)
+
+
+def _is_relative(asset):
+    """Whether an asset path is a file path relative to its layer (not absolute, not a
+    resolver's ``scheme:`` path)."""
+    return bool(asset) and not os.path.isabs(asset) and ":" not in asset.split("/")[0]
+
+
+def _anchored(asset, folder):
+    return os.path.normpath(os.path.join(folder, asset)) if _is_relative(asset) else asset
 
 
 #: The time written into every usdz entry: 1980-01-01 00:00, the first a zip can hold.
@@ -127,8 +154,7 @@ def _reanchor_assets(flat, source, folder):
     output names no local path and moves with its files; absolute and resolver paths stay
     as they were authored."""
     def relative(authored):
-        text = authored.path if hasattr(authored, "path") else str(authored)
-        return bool(text) and not os.path.isabs(text) and ":" not in text.split("/")[0]
+        return _is_relative(authored.path if hasattr(authored, "path") else str(authored))
 
     def moved(value):
         if os.path.isabs(value.path):

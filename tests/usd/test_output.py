@@ -92,19 +92,23 @@ def test_a_texture_the_input_names_relatively_is_named_relatively_from_the_outpu
     """A shot referencing ``assets/body.usda``, whose material names ``./tex/skin.png``, and
     one absolute path: the flattened output, written in another folder, names the texture
     relatively from there (flattening had made it absolute: a local path) and keeps the
-    absolute one; a ``--layer`` output sublayers the shot, and usd-core says nothing."""
+    absolute one; a ``--layer`` output sublayers the shot, and usd-core says nothing; a usdz
+    output, flattened or a layer, packages the texture."""
     import subprocess
     import sys
 
     from pxr import Sdf, Usd, UsdShade
 
     (tmp_path / "assets" / "tex").mkdir(parents=True)
-    (tmp_path / "assets" / "tex" / "skin.png").write_bytes(b"")
+    (tmp_path / "assets" / "tex" / "skin.png").write_bytes(b"\x89PNG\r\n\x1a\n")
     shutil.copy(sample, tmp_path / "assets" / "body.usda")
     body = Usd.Stage.Open(str(tmp_path / "assets" / "body.usda"))
     shader = UsdShade.Shader.Define(body, "/Humanoid/Looks/Skin/Tex")
     shader.CreateInput("file", Sdf.ValueTypeNames.Asset).Set(Sdf.AssetPath("./tex/skin.png"))
-    shader.CreateInput("fallback", Sdf.ValueTypeNames.Asset).Set(Sdf.AssetPath("/library/grey.png"))
+    grey = tmp_path / "library" / "grey.png"  # named by its absolute path
+    grey.parent.mkdir()
+    grey.write_bytes(b"\x89PNG\r\n\x1a\n")
+    shader.CreateInput("fallback", Sdf.ValueTypeNames.Asset).Set(Sdf.AssetPath(str(grey)))
     body.Save()
     shot = Usd.Stage.CreateNew(str(tmp_path / "shot.usda"))
     prim = shot.DefinePrim("/Humanoid")
@@ -114,7 +118,8 @@ def test_a_texture_the_input_names_relatively_is_named_relatively_from_the_outpu
     shot.SetMetadata("metersPerUnit", 1.0)
     shot.Save()
     (tmp_path / "out").mkdir()
-    for flags, name in (([], "rigged.usda"), (["--layer"], "layer.usda")):
+    for flags, name in (([], "rigged.usda"), (["--layer"], "layer.usda"), ([], "rigged.usdz"),
+                        (["--layer"], "layer.usdz")):
         done = subprocess.run([sys.executable, "-m", "kinskel_usd", "--quiet", "rig",
                                str(tmp_path / "shot.usda"), "-o", str(tmp_path / "out" / name),
                                *flags], capture_output=True, text=True, timeout=300)
@@ -122,8 +127,22 @@ def test_a_texture_the_input_names_relatively_is_named_relatively_from_the_outpu
         rigged = Usd.Stage.Open(str(tmp_path / "out" / name))
         inputs = UsdShade.Shader(rigged.GetPrimAtPath("/Humanoid/Looks/Skin/Tex"))
         skin = inputs.GetInput("file").Get()
+        if name.endswith(".usdz"):  # the package holds the textures (and a layer its input)
+            held = zipfile.ZipFile(tmp_path / "out" / name).namelist()
+            assert any(n.endswith("skin.png") for n in held) and any(n.endswith("grey.png") for n in held)
+            continue
         assert skin.resolvedPath == str((tmp_path / "assets" / "tex" / "skin.png").resolve())
-        assert inputs.GetInput("fallback").Get().path == "/library/grey.png"
+        assert inputs.GetInput("fallback").Get().resolvedPath == str(grey)
         if not flags:
             assert skin.path == "../assets/tex/skin.png"
-            assert str(tmp_path) not in (tmp_path / "out" / name).read_text()
+            assert inputs.GetInput("fallback").Get().path == str(grey)
+            assert str(tmp_path / "assets") not in (tmp_path / "out" / name).read_text()
+    # a file the package would hold is missing: said, and nothing written
+    grey.unlink()
+    done = subprocess.run([sys.executable, "-m", "kinskel_usd", "rig", str(tmp_path / "shot.usda"),
+                           "-o", str(tmp_path / "out" / "missing.usdz")], capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 1 and done.stderr.strip() == (
+        f"kinskel: error: {tmp_path / 'out' / 'missing.usdz'}: could not package usdz: 1 file(s) "
+        f"it names are missing: {grey}")
+    assert not (tmp_path / "out" / "missing.usdz").exists()
