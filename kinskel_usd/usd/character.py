@@ -27,7 +27,8 @@ SEAM_TOLERANCE = 0.005
 
 
 def _character(stage, body):
-    """``(others, skipped)``: the meshes under the body's SkelRoot and those outside it."""
+    """``(root, others, skipped)``: the body's SkelRoot path, the meshes under it and those
+    outside it."""
     root = skel_root_path(body)
     others, skipped = [], []
     for prim in meshes(stage):
@@ -37,14 +38,14 @@ def _character(stage, body):
             others.append(prim)
         else:
             skipped.append(prim)
-    return others, skipped
+    return root, others, skipped
 
 
 def character_meshes(stage, body):
     """``(others, skipped)``: the meshes bound with ``body`` and those left unbound (warned)."""
-    others, skipped = _character(stage, body)
+    root, others, skipped = _character(stage, body)
     if skipped:
-        warnings.warn(f"{len(skipped)} mesh(es) not under the SkelRoot <{skel_root_path(body)}> "
+        warnings.warn(f"{len(skipped)} mesh(es) not under the SkelRoot <{root}> "
                       f"of the body left unbound: {_some(skipped)}")
     return others, skipped
 
@@ -63,7 +64,7 @@ def body_parts(stage, body):
     from ..geometry.seams import continues, rim_points
     from ..geometry.surface import triangle_areas, triangulate
 
-    others = [p for p in _character(stage, body)[0] if renders(p)]  # not a proxy hull
+    others = [p for p in _character(stage, body)[1] if renders(p)]  # not a proxy hull
     parts = [(prim, read_mesh(prim)[0]) for prim in [body] + others]
     if not others:
         return parts
@@ -93,7 +94,7 @@ def body_mesh(stage, mesh=None, markers=None):
     prim, choice = choose_mesh(stage, mesh, markers)
     if mesh is None and choice != ONLY_MESH:
         warnings.warn(f"body mesh: <{prim.GetPath()}>, {choice}")
-    skel_root_path(prim)  # a mesh no SkelRoot can hold fails before any work
+    root = skel_root_path(prim)  # a mesh no SkelRoot can hold fails before any work
     parts = body_parts(stage, prim)
     for part, _ in parts:
         time = sampled_at(part)
@@ -109,7 +110,7 @@ def body_mesh(stage, mesh=None, markers=None):
     warnings.warn(f"the body is made of {len(parts)} meshes (<{prim.GetPath()}> and "
                   f"{_some([part for part, _ in parts[1:]])}): rigged as one")
     # messages about the joined body name all of it, not the part chosen among them
-    name = f"<{skel_root_path(prim)}> ({len(parts)} meshes)"
+    name = f"<{root}> ({len(parts)} meshes)"
     return prim, choice, parts, joined([part for _, part in parts], name)
 
 

@@ -53,9 +53,13 @@ def save_layer(layer, path, *, source=None):
                 # the output's folder, not the staging one: anchored there, the package
                 # takes the files in
                 copy = layer_copy(layer)
-                named = []
-                UsdUtils.ModifyAssetPaths(copy, lambda asset: named.append(
-                    _anchored(asset, path.resolve().parent)) or named[-1])
+                folder_of_output, named = path.resolve().parent, []
+
+                def anchor(asset):
+                    named.append(_anchored(asset, folder_of_output))
+                    return named[-1]
+
+                UsdUtils.ModifyAssetPaths(copy, anchor)
                 missing = [a for a in named if os.path.isabs(a) and not os.path.isfile(a)]
                 if missing:
                     raise KinskelError(f"{path}: could not package usdz: {len(missing)} file(s) "
