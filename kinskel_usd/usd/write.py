@@ -1,8 +1,9 @@
 """Writing a rig as UsdSkel: SkelRoot, Skeleton, and the mesh bound with SkelBindingAPI.
 
-Layout (see ``shared/docs/usdskel.md``): the mesh's top-level ancestor becomes the
-``SkelRoot`` (it stays where it is, its type changes), the ``Skeleton`` is authored beside
-the mesh as ``<SkelRoot>/Skel``, and the mesh gets ``SkelBindingAPI`` with
+Layout (see ``shared/docs/usdskel.md``): the mesh's ancestor that holds the character
+(:func:`skel_root_path`) becomes the ``SkelRoot`` (it stays where it is, its type
+changes), the ``Skeleton`` is authored as ``<SkelRoot>/Skel``, and the mesh gets
+``SkelBindingAPI`` with
 ``skel:skeleton``, ``primvars:skel:jointIndices``/``jointWeights`` and
 ``primvars:skel:geomBindTransform``.
 """
@@ -12,7 +13,7 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel, Vt
+from pxr import Gf, Kind, Sdf, Usd, UsdGeom, UsdSkel, Vt
 
 from ..errors import BadInputError
 from ..skeleton_tree import local_from_world
@@ -42,9 +43,11 @@ def joint_paths(names, parents):
 
 def skel_root_path(mesh_prim):
     """Where the SkelRoot holding the mesh is or will be: an existing SkelRoot ancestor,
+    else the asset's root in the model hierarchy (the ancestor of kind ``component``),
     else the highest ancestor that holds the character alone: the mesh's top-level
     ancestor, or, in a scene (``/World/Chars/Hero/Body`` beside ``/World/Props``), the
-    highest one below it whose meshes all reach into the body's bounding box.
+    highest one below it whose meshes all reach into the body's bounding box; never a
+    ``group`` or ``assembly`` (a scene's grouping, not the character).
 
     Raises
     ------
@@ -73,14 +76,25 @@ CHARACTER_REACH = 0.1
 
 
 def _character_holder(mesh_prim):
-    """The highest ancestor of the mesh (its top-level one at most) under which every mesh
-    overlaps the body's bounding box, grown by ``CHARACTER_REACH`` of its size."""
+    """The mesh's ancestor of kind ``component``; else the highest ancestor of the mesh
+    below any ``group`` (its top-level one at most) under which every mesh overlaps the
+    body's bounding box, grown by ``CHARACTER_REACH`` of its size."""
     stage = mesh_prim.GetStage()
+    ancestors = mesh_prim.GetPath().GetPrefixes()[:-1]  # the top-level one first
+    kinds = [Usd.ModelAPI(stage.GetPrimAtPath(a)) for a in ancestors]
+    for ancestor, model in zip(ancestors, kinds):
+        if model.IsKind(Kind.Tokens.component, Usd.ModelAPI.KindValidationNone):
+            return ancestor
+    groups = [k for k, model in enumerate(kinds)
+              if model.IsKind(Kind.Tokens.group, Usd.ModelAPI.KindValidationNone)]
+    ancestors = ancestors[groups[-1] + 1:] if groups else ancestors
+    if not ancestors:
+        return mesh_prim.GetPath().GetParentPath()
     cache = box_cache(UsdGeom.Tokens.default_, UsdGeom.Tokens.render, UsdGeom.Tokens.proxy)
     body = grown_box(cache, mesh_prim, CHARACTER_REACH)
     if body is None:
-        return mesh_prim.GetPath().GetPrefixes()[0]
-    for ancestor in mesh_prim.GetPath().GetPrefixes()[:-1]:  # the top-level one first
+        return ancestors[0]
+    for ancestor in ancestors:
         others = [p for p in Usd.PrimRange(stage.GetPrimAtPath(ancestor))
                   if p.IsA(UsdGeom.Mesh) and p != mesh_prim]
         if all(_overlaps(grown_box(cache, p, 0.0), body) for p in others):

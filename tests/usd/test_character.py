@@ -307,6 +307,37 @@ def test_a_character_in_a_scene_gets_a_skelroot_of_its_own(tmp_path):
     assert_valid_usdskel(path)
 
 
+@pytest.mark.parametrize("kinds, skel_root", [
+    ({"/World": "assembly", "/World/Chars": "group", "/World/Chars/Hero": "component"},
+     "/World/Chars/Hero"),  # the asset's root, though /World holds the hero alone
+    ({"/World": "group"}, "/World/Chars"),  # the highest prim below the scene's groups
+    ({}, "/World"),
+])
+def test_the_skelroot_follows_the_model_hierarchy(kinds, skel_root):
+    """A character alone in its scene: the SkelRoot is its ``component`` (the asset's
+    root), never a ``group`` or ``assembly`` above it, and the kinds stay as they were."""
+    from pxr import Kind
+
+    from kinskel_usd.usd.asset import define_markers
+
+    body, markers, _ = sample_humanoid()
+    stage = Usd.Stage.CreateInMemory()
+    for path in ("/World", "/World/Chars", "/World/Chars/Hero", "/World/Chars/Hero/Geo"):
+        UsdGeom.Xform.Define(stage, path)
+    for path, kind in kinds.items():
+        Usd.ModelAPI(stage.GetPrimAtPath(path)).SetKind(getattr(Kind.Tokens, kind))
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+    define_mesh(stage, "/World/Chars/Hero/Geo/Body", MeshPart("Body", body))
+    define_markers(stage, "/World/Chars/Hero", markers)
+    result = kinskel_usd.rig(stage)
+    assert result.report["skel_root"] == skel_root
+    assert stage.GetPrimAtPath(skel_root).IsA(UsdSkel.Root)
+    assert [str(p.GetPath()) for p in stage.Traverse() if p.IsA(UsdSkel.Root)] == [skel_root]
+    for path, kind in kinds.items():
+        assert Usd.ModelAPI(stage.GetPrimAtPath(path)).GetKind() == kind
+
+
 def test_a_head_exported_as_a_mesh_of_its_own_is_rigged_with_the_body():
     """The sample cut at the neck into a body (most of the surface) and a head: the head
     continues the body across the open seam, so both are rigged as one, to the whole
