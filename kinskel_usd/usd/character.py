@@ -176,7 +176,7 @@ def record_markers(stage, body, markers):
     from .asset import define_markers, move_markers
     from .read import read_markers
 
-    present = read_markers(stage)
+    present = read_markers(stage, said=False)  # said when the rig read them
     at = dict(zip(present.names, present.positions))
     moved = {n: p for n, p in zip(markers.names, markers.positions)
              if n in at and not np.allclose(at[n], p, rtol=0, atol=1e-9 * max(1.0, np.abs(p).max()))}

@@ -21,6 +21,22 @@ def sampled_at(prim):
     return Usd.TimeCode(samples[0]) if samples else Usd.TimeCode.Default()
 
 
+def transform_sampled_at(prim):
+    """When to read a prim's world transform: at the default time, or, where an op of it or
+    of an ancestor has time samples only (a locator keyed in its DCC), at the earliest of
+    their first samples. Returns ``(time, samples)``: how many samples those ops have."""
+    first, count = [], 0
+    while prim and not prim.IsPseudoRoot():
+        if prim.IsA(UsdGeom.Xformable):
+            for op in UsdGeom.Xformable(prim).GetOrderedXformOps():
+                attr = op.GetAttr()
+                if attr.GetNumTimeSamples() and attr.Get() is None:
+                    first.append(attr.GetTimeSamples()[0])
+                    count = max(count, attr.GetNumTimeSamples())
+        prim = prim.GetParent()
+    return (Usd.TimeCode(min(first)) if first else Usd.TimeCode.Default()), count
+
+
 def box_cache(*purposes):
     """A bounding-box cache at the default time, counting prims of these purposes."""
     return UsdGeom.BBoxCache(Usd.TimeCode.Default(), list(purposes))

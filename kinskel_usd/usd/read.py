@@ -1,6 +1,7 @@
 """Reading what the rig needs from a stage: the body mesh, its markers, the up axis."""
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -9,7 +10,7 @@ from pxr import Sdf, Tf, Usd, UsdGeom
 from ..errors import BadInputError
 from ..model import AUTO, USER, Markers, PolygonMesh
 from .convert import matrix_from_usd, transform_points
-from .query import box_cache, grown_box, sampled_at, world_matrix
+from .query import box_cache, grown_box, sampled_at, transform_sampled_at, world_matrix
 from .schema import CONFIDENCE_ATTR, JOINT_ATTR, SOURCE_ATTR, is_marker
 
 
@@ -201,8 +202,10 @@ def read_mesh(prim):
     return polygons, matrix
 
 
-def read_markers(stage):
-    """Joint markers on the stage, at their prims' world-space translations.
+def read_markers(stage, *, said=True):
+    """Joint markers on the stage, at their prims' world-space translations (where their
+    transforms have time samples only, at the first: :func:`.query.transform_sampled_at`;
+    warned when they have several, unless not ``said``).
 
     A marker is a prim with ``KinskelJointMarkerAPI`` applied (or a ``kinskel:joint`` value
     authored, for files read without the plugin); its joint name is that value, or the
@@ -226,7 +229,11 @@ def read_markers(stage):
         where[name] = prim.GetPath()
         names.append(name)
         if prim.IsA(UsdGeom.Xformable):
-            positions.append(world_matrix(prim)[:3, 3])
+            time, samples = transform_sampled_at(prim)
+            if samples > 1 and said:
+                warnings.warn(f"marker <{prim.GetPath()}>: its transform has {samples} time "
+                              f"samples and no default; read at time {time.GetValue():g}")
+            positions.append(world_matrix(prim, time)[:3, 3])
         else:
             raise BadInputError(f"marker <{prim.GetPath()}> is not an Xformable prim")
     return Markers(tuple(names), np.array(positions).reshape(-1, 3), tuple(sources),

@@ -124,3 +124,29 @@ def test_points_with_time_samples_only_are_rigged_at_the_first_one(body, tmp_pat
     path = tmp_path / "sampled.usda"
     stage.GetRootLayer().Export(str(path))
     assert_valid_usdskel(path)
+
+
+@pytest.mark.parametrize("keys", [1, 3])
+def test_markers_keyed_with_no_default_are_read_at_their_first_key(body, keys):
+    """Locators keyed in a DCC and exported with time samples only (on the marker, or on a
+    group above it): read where they are at the first key, not at the origin; several keys
+    are said."""
+    points, triangles, markers = body
+    joints, _, _ = _rigged(_stage(points, triangles, markers))
+    stage = _stage(points, triangles, markers)
+    knee = stage.GetPrimAtPath("/Char/Markers/LeftLeg")
+    translate = UsdGeom.Xformable(knee).GetOrderedXformOps()[0].GetAttr()
+    where = translate.Get()
+    translate.Clear()
+    for key in range(keys):  # keyed at frames 5, 6, 7: only the first is read
+        translate.Set(where + Gf.Vec3d(0, 0.1 * key, 0), 5.0 + key)
+    group = UsdGeom.Xformable(stage.GetPrimAtPath("/Char/Markers"))
+    group.AddTranslateOp().Set(Gf.Vec3d(0, 0, 0), 5.0)  # an ancestor keyed too, in place
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        rig = kinskel_usd.rig(stage)
+    said = [str(w.message) for w in caught]
+    assert np.abs(rig.skeleton.bind_transforms[:, :3, 3] - joints).max() < 1e-4
+    assert not any("away from the surface" in m for m in said), said
+    keyed = [m for m in said if "</Char/Markers/LeftLeg>: its transform has 3 time samples" in m]
+    assert len(keyed) == (keys > 1), said
