@@ -192,6 +192,10 @@ def read_mesh(prim):
         bad = int(np.flatnonzero(~np.isfinite(local).all(axis=1))[0])
         raise BadInputError(f"mesh <{name}>: point {bad} is not finite")
     matrix = world_matrix(prim, time)
+    scales = np.linalg.svd(matrix[:3, :3], compute_uv=False)
+    if not np.isfinite(scales).all() or scales[-1] <= 1e-9 * scales[0]:
+        raise BadInputError(f"mesh <{name}>: its world transform flattens it (a scale of 0 "
+                            "on it or a prim above it); give it a transform with volume")
     counts, indices = np.array(counts), np.array(indices)
     left = mesh.GetOrientationAttr().Get() == UsdGeom.Tokens.leftHanded
     if left != (np.linalg.det(matrix[:3, :3]) < 0) and counts.sum() == len(indices):

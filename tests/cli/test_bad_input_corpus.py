@@ -175,6 +175,15 @@ def _(path):
     return _write(path, points, counts, indices, moved, extra=move)
 
 
+@case("a parent scaled to 0 (hidden the animator's way)", 2, "its world transform flattens it")
+def _(path):
+    points, counts, indices, markers = _humanoid()
+
+    def flatten(stage):
+        UsdGeom.Xformable(stage.GetPrimAtPath("/Char")).AddScaleOp().Set(Gf.Vec3f(1, 0, 1))
+    return _write(path, points, counts, indices, markers, extra=flatten)
+
+
 @case("Z-up stage", 0)
 def _(path):
     points, counts, indices, markers = _humanoid()
