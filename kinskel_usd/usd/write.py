@@ -61,8 +61,8 @@ def skel_root_path(mesh_prim):
     path = mesh_prim.GetPath()
     if path.GetParentPath() == Sdf.Path.absoluteRootPath:
         raise BadInputError(f"mesh <{path}> is a root prim; put it under an Xform so that a "
-                            "SkelRoot can hold it (from Maya: group it, or export with "
-                            "mergeTransformAndShape off)")
+                            "SkelRoot can hold it (from Maya: group it, or export with a "
+                            "root prim: Create Root Prim)")
     holder = _character_holder(mesh_prim)
     top = stage.GetPrimAtPath(holder)
     if top.GetTypeName() not in GROUPING_TYPES:
