@@ -96,8 +96,8 @@ def _read_obj(path):
         text = path.read_text(encoding="utf-8", errors="replace")
     except OSError as error:
         raise BadInputError(f"{path}: cannot read ({error.strerror})") from None
-    for number, raw in enumerate(text.splitlines(), start=1):
-        parts = raw.split()
+    for number, raw in _obj_statements(text):
+        parts = raw.split("#", 1)[0].split()
         if not parts:
             continue
         key = parts[0]
@@ -136,6 +136,21 @@ def _read_obj(path):
     ends = [first for _, first in spans[1:]] + [len(counts)]
     return [_obj_part(path, name, arrays, first, end)
             for (name, first), end in zip(spans, ends) if end > first]
+
+
+def _obj_statements(text):
+    """``(line number, statement)``: a line ending in a backslash goes on on the next one."""
+    pending, start = "", 0
+    for number, line in enumerate(text.splitlines(), start=1):
+        if not pending:
+            start = number
+        if line.endswith("\\"):
+            pending += line[:-1] + " "
+            continue
+        yield start, pending + line
+        pending = ""
+    if pending:
+        yield start, pending
 
 
 def _obj_part(path, name, arrays, first, end, whole=False):

@@ -7,6 +7,7 @@ from pxr import Usd, UsdGeom
 
 import kinskel_usd
 from kinskel_usd.errors import BadInputError
+from kinskel_usd.mesh_files import read_mesh_file
 from realdata import MESHES, need_data
 
 OBJ = """# a unit cube made of quads, with UVs and normals
@@ -57,6 +58,22 @@ def test_obj_keeps_quads_uvs_and_normals(tmp_path):
     assert np.allclose(normals.ComputeFlattened()[:4], [[0, 0, -1]] * 4)
     marker = stage.GetPrimAtPath("/cube/Markers/Hips")
     assert marker.GetAttribute("kinskel:joint").Get() == "Hips"
+
+
+def test_obj_comments_and_continued_lines_read_as_the_plain_file(tmp_path):
+    """The OBJ spec's backslash continues a line; ``#`` starts a comment anywhere on one."""
+    plain = read_mesh_file(_written(tmp_path / "plain.obj", OBJ))[0].mesh
+    lines = OBJ.splitlines()
+    lines = [line.replace(" 0 ", " 0 \\\n  ", 1) if line.startswith("v ") else line for line in lines]
+    lines = [line + "  # a corner's comment" if line.startswith("f ") else line for line in lines]
+    odd = read_mesh_file(_written(tmp_path / "odd.obj", "\n".join(lines) + "\n"))[0].mesh
+    assert np.array_equal(odd.points, plain.points) and len(plain.points) == 8
+    assert np.array_equal(odd.face_indices, plain.face_indices)
+
+
+def _written(path, text):
+    path.write_text(text)
+    return path
 
 
 @pytest.mark.parametrize("suffix", [".ply", ".off", ".stl", ".glb"])
@@ -125,8 +142,6 @@ def test_obj_objects_become_meshes_of_their_own(tmp_path):
     """An OBJ with ``o`` objects (a body and its eyes, as Blender writes them): one part per
     object, with the points, UVs and normals its faces use, each corner's values as in the
     file."""
-    from kinskel_usd.mesh_files import read_mesh_file
-
     cube = trimesh.creation.box()
     eye = trimesh.creation.box(extents=(0.1, 0.1, 0.1))
     eye.apply_translation([0, 0, 2])
