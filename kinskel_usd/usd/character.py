@@ -61,13 +61,15 @@ def body_parts(stage, body):
     when the body holds less than ``BODY_SHARE`` of their surface (see there); else the
     body and the meshes that continue it across an open seam (a head, hands or feet
     exported as meshes of their own: :mod:`~kinskel_usd.geometry.seams`)."""
-    from ..geometry.seams import continues, rim_points
-    from ..geometry.surface import triangle_areas, triangulate
-
     others = [p for p in _character(stage, body)[1] if renders(p)]  # not a proxy hull
     parts = [(prim, read_mesh(prim)[0]) for prim in [body] + others]
     if not others:
         return parts
+    # here, not above: scipy.spatial takes 0.15-0.3 s to import, which a one-mesh rig does
+    # in the stage it runs beside the contraction
+    from ..geometry.seams import continues, rim_points
+    from ..geometry.surface import triangle_areas, triangulate
+
     triangles = [triangulate(p.face_counts, p.face_indices)[0] for _, p in parts]
     areas = [float(triangle_areas(p.points, t).sum()) for (_, p), t in zip(parts, triangles)]
     if areas[0] < BODY_SHARE * sum(areas):

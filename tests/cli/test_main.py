@@ -240,3 +240,18 @@ def test_the_command_starts_one_blas_thread_unless_told_otherwise():
     told = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                           env={**clean, "OPENBLAS_NUM_THREADS": "2"})
     assert told.stdout.split()[0] == "2"
+
+
+def test_reading_a_one_mesh_body_leaves_scipy_to_the_stages(sample_asset):
+    """The rig reads its body before it starts the stages it runs beside the contraction;
+    scipy.spatial (0.15-0.3 s to import) is theirs to load, not the read's (a body of one
+    mesh has no seams to find)."""
+    script = ("import sys, warnings\n"
+              "warnings.simplefilter('ignore')\n"
+              "from pxr import Usd\n"
+              "from kinskel_usd.api import read_body\n"
+              f"body = read_body(Usd.Stage.Open({str(sample_asset)!r}))\n"
+              "print(len(body.parts), sorted(m for m in sys.modules if m.startswith('scipy.'))[:3])\n")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split("\n")[0] == "1 []", done.stdout
