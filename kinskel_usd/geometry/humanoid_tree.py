@@ -207,3 +207,52 @@ def trunk_tilt(roles, positions, up):
     direction = (top - bottom) / np.linalg.norm(top - bottom)
     cosine = float(np.clip(direction @ (np.asarray(up, float) / np.linalg.norm(up)), -1.0, 1.0))
     return float(np.degrees(np.arccos(cosine))), direction
+
+
+#: Feet (ankle to toe, both sides added) shorter than this share of the height, seen from
+#: above, say nothing of which way the body faces; nor does a limb whose two roots are
+#: closer than that across the body.
+SIDE_SPAN = 0.02
+
+
+def crossed_sides(roles, positions, up):
+    """``(limb roots, front)``: the left joints at the root of a limb (an arm's clavicle or
+    upper arm, a thigh) that lie on the body's right, and the way it faces; ``([], None)``
+    where the feet do not tell.
+
+    The toes point forwards, so the body's left lies along ``up`` x ``front``. The sum of
+    both sides' ankle-to-toe lines is the same whichever foot is called left, so it tells
+    the front even when the names are the wrong way round (markers clicked from the
+    viewer's side: its left is the body's right). Only a limb's root is judged: hands or
+    feet may cross in a pose; the root's joints cannot.
+    """
+    up = np.asarray(up, dtype=np.float64) / np.linalg.norm(up)
+    named = np.array(roles.roles, dtype=object)
+
+    def joint(role, side):
+        found = np.flatnonzero((named == role) & (roles.sides == side))
+        return int(found[0]) if len(found) == 1 else None
+
+    def across(vector):
+        return vector - (vector @ up) * up
+
+    height = float(np.ptp(positions @ up))
+    ends = [joint(role, side) for role in ("toe", "foot") for side in (LEFT, RIGHT)]
+    if None in ends or height <= 0:
+        return [], None
+    front = across(positions[ends[0]] + positions[ends[1]] - positions[ends[2]] - positions[ends[3]])
+    if np.linalg.norm(front) < SIDE_SPAN * height:
+        return [], None
+    front /= np.linalg.norm(front)
+    left = np.cross(up, front)
+    crossed = []
+    for roots in (("clavicle", "upper_arm"), ("thigh",)):
+        for role in roots:
+            pair = joint(role, LEFT), joint(role, RIGHT)
+            if None in pair:
+                continue
+            gap = across(positions[pair[0]] - positions[pair[1]]) @ left
+            if gap < -SIDE_SPAN * height:
+                crossed.append(pair[0])
+            break  # the limb's first root marked on both sides judges it
+    return crossed, front

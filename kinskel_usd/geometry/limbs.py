@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import NotHumanoidError
+from ..errors import BadInputError, NotHumanoidError
 from ..roles import LEFT, RIGHT
 from .body_volume import path_to
 
@@ -33,6 +33,9 @@ HAND_LEVEL_PENALTY = 2.0
 #: branch is at least ARM_BRANCH long.
 LEG_BRANCH = 0.25
 ARM_BRANCH = 0.2
+#: Toes reaching less than this share of the height in front of the shins (both feet
+#: added) do not say which way the body faces against markers the user gave.
+TOES_TELL = 0.02
 #: Smoothing of medial paths: a moving average over this many voxels either side.
 SMOOTHING = 2
 
@@ -200,11 +203,6 @@ def _facing(volume, centre, feet, axis, up, front, sides):
     if front is not None:
         front = np.asarray(front, dtype=np.float64)
         return axis if front @ axis >= 0 else -axis
-    if sides is not None:
-        left = np.asarray(sides[0], dtype=np.float64) - np.asarray(sides[1], dtype=np.float64)
-        facing = np.cross(left, up)
-        if abs(facing @ axis) > 1e-9:
-            return axis if facing @ axis > 0 else -axis
     _, pred = volume.distances(centre, medial=True)
     toes = 0.0
     for tip in feet:
@@ -213,6 +211,16 @@ def _facing(volume, centre, feet, axis, up, front, sides):
         above = rise > 0.1 * volume.height
         shin = path.points[int(np.argmax(above)) if above.any() else -1]
         toes += (path.points[0] - shin) @ axis
+    if sides is not None:
+        left = np.asarray(sides[0], dtype=np.float64) - np.asarray(sides[1], dtype=np.float64)
+        facing = np.cross(left, up) @ axis
+        if abs(toes) > TOES_TELL * volume.height and facing * toes < 0:
+            raise BadInputError(
+                "the Left markers given lie on the body's right (it faces the way its toes "
+                "point): Left and Right are the character's own sides, not the viewer's; swap "
+                "those markers' names")
+        if abs(facing) > 1e-9:
+            return axis if facing > 0 else -axis
     return axis if toes >= 0 else -axis
 
 

@@ -84,6 +84,8 @@ def complete_markers(mesh, surface, given, up, *, options):
                                          for k, j in known.items()})
     except NotHumanoidError as error:
         raise NotHumanoidError(_refusal(mesh, error, given, up), error.part) from None
+    except BadInputError as error:  # the given markers contradict the body
+        raise BadInputError(f"{mesh.name}: {error}") from None
     joints = {PROPOSED_NAMES[k]: proposal.positions[k] for k in missing}
     try:
         clicked = markers_seen_from(proposal.front, surface.vertices, surface.triangles, joints)

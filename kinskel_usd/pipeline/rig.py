@@ -47,8 +47,8 @@ from ..geometry.bone_heat import bone_heat_weights, heat_surface, skeleton_bones
 from ..geometry.contraction import contract as contract_surface
 from ..geometry.correspondence import TRUNK_DEPTHS, place_joints
 from ..geometry.frames import joint_frames
-from ..geometry.humanoid_tree import (STANDING_TILT, attach_unplaced, named_link_gaps,
-                                      named_parents, tree_faults, trunk_tilt)
+from ..geometry.humanoid_tree import (attach_unplaced, crossed_sides, named_link_gaps,
+                                      named_parents, tree_faults)
 from ..geometry.humanoid_roles import humanoid_roles
 from ..geometry.inside import InsideGrid
 from ..geometry.proxy import body_proxy
@@ -58,11 +58,12 @@ from ..geometry.skinning import (closest_on_surface, interpolated_weights,
                                  parts_follow_one_bone, rigid_weights)
 from ..geometry.surface import enclosed_volume, is_closed, prepare_surface
 from ..model import AUTO, Markers, MeshRig, PolygonMesh, RigReport, Skeleton, SkinWeights
-from ..options import RigOptions, axis_name
+from ..options import RigOptions
 from ..skeleton_tree import reindexed, topological_order
 from .proposal import complete_markers, marker_roles
 from .runner import Stage, recorded_warnings, run_stages
 from .stage_cache import StageCache
+from .tree_checks import check_sides, check_standing
 
 #: Input points this near the proxy's surface (normalised units: 0.1 % of the diagonal, more
 #: than simplification moves the surface) take the first proxy point found that near.
@@ -86,6 +87,9 @@ class JointTree:
         -1 for the root.
     order : (k,) int64 ndarray
         Parents before children.
+    front : (3,) float64 ndarray or None
+        Which way the body faces, where the tree found it and the markers did not say
+        (unnamed markers: the toes of the roles it gave them); else the placement's.
     """
 
     labels: np.ndarray
@@ -93,6 +97,7 @@ class JointTree:
     root: int
     parents: np.ndarray
     order: np.ndarray
+    front: np.ndarray | None = None
 
 
 def intake(mesh, *, options):
@@ -163,7 +168,8 @@ def tree(mesh, surface, contracted, placement, markers, roles, *, options):
                             placement.seeds)
     links = cluster_links(surface.triangles, labels, len(roles))
     positions, names = placement.positions, markers.names
-    if len(roles) >= MIN_INFERRED and all(r is None for r in roles.roles):
+    inferred = len(roles) >= MIN_INFERRED and all(r is None for r in roles.roles)
+    if inferred:
         roles, unplaced = humanoid_roles(positions, links, surface.vertices, placement.axes)
         if roles is None:
             raise ImplausibleRigError(
@@ -190,28 +196,21 @@ def tree(mesh, surface, contracted, placement, markers, roles, *, options):
         child, parent, what = faults[0]
         raise ImplausibleRigError(f"{mesh.name}: the tree hangs joint {names[child]!r} from "
                                   f"{names[parent]!r}: {what}; nothing was written")
-    _check_standing(mesh, roles, positions, placement.axes.up)
-    return JointTree(labels, links, root, parents, topological_order(parents, root))
-
-
-def _check_standing(mesh, roles, positions, up):
-    """A body whose trunk does not stand on the up axis (lying, upside down) is refused,
-    naming the axis it does stand on."""
-    tilt = trunk_tilt(roles, positions, up)
-    if tilt is None or tilt[0] <= STANDING_TILT:
-        return
-    degrees, direction = tilt
-    raise ImplausibleRigError(
-        f"{mesh.name}: the body stands along {axis_name(direction)}, {degrees:.0f} degrees from "
-        f"the up axis {axis_name(up)} (hips to head): lying or upside down, its joints' frames "
-        f"would point the wrong way; pass --up {axis_name(direction)} (or set the stage's "
-        "upAxis); nothing was written")
+    check_standing(mesh.name, roles, positions, placement.axes.up)
+    front = None
+    if inferred:  # sides of the tree's own guessing (the markers did not tell the front)
+        _, feet = crossed_sides(roles, positions, placement.axes.up)
+        front = -placement.axes.front if feet is not None and feet @ placement.axes.front < 0 else None
+    else:
+        check_sides(mesh.name, roles, positions, placement.axes.up, names)
+    return JointTree(labels, links, root, parents, topological_order(parents, root), front)
 
 
 def frames(placement, joints, *, options):
     """Joint-to-world matrices (normalised units): +Y along the bone, +Z to the front."""
+    front = placement.axes.front if joints.front is None else joints.front
     return joint_frames(placement.positions, joints.parents, joints.order,
-                        up=placement.axes.up, front=placement.axes.front)
+                        up=placement.axes.up, front=front)
 
 
 def heat(surface, *, options):

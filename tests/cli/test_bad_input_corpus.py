@@ -257,6 +257,36 @@ def _(path):
         ["--propose", "never"]
 
 
+def _sides_swapped(names, which=("",)):
+    swap = {"Left": "Right", "Right": "Left"}
+    return tuple(next((swap[s] + n[len(s):] for s in swap if n.startswith(s)), n)
+                 if any(w in n for w in which) else n for n in names)
+
+
+@case("Left and Right named from the viewer's side", 1,
+      "LeftArm, LeftUpLeg on the body's right (it faces +Z, where its toes point)")
+def _(path):
+    points, counts, indices, markers = _humanoid()
+    return _write(path, points, counts, indices,
+                  Markers(_sides_swapped(markers.names), markers.positions))
+
+
+@case("the arms' Left and Right swapped, the legs' right", 1, "LeftArm on the body's right")
+def _(path):
+    points, counts, indices, markers = _humanoid()
+    return _write(path, points, counts, indices,
+                  Markers(_sides_swapped(markers.names, ("Arm", "Hand")), markers.positions))
+
+
+@case("only the knees given, their Left and Right swapped: the rest to propose", 2,
+      "/Char/Body: the Left markers given lie on the body's right")
+def _(path):
+    points, counts, indices, markers = _humanoid()
+    knees = [markers.names.index(n) for n in ("LeftLeg", "RightLeg")]
+    return _write(path, points, counts, indices,
+                  Markers(("RightLeg", "LeftLeg"), markers.positions[knees]))
+
+
 @case("a marker far from the surface", 0, "away from the surface")
 def _(path):
     points, counts, indices, markers = _humanoid()

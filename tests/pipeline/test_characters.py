@@ -18,7 +18,9 @@ from realdata import CMU_PARENTS, LIMBS, TRUNK, body, character
 FRONT = np.array([0.0, 0.0, 1.0])
 
 
-def _rig(points, counts, indices, truth, names=None):
+def _rigged(points, counts, indices, truth, names=None):
+    """``(result, back, caught)``: the rig from the true joints clicked from the front,
+    named ``names`` (default their own), each given name's own, and what was warned."""
     triangles, _ = triangulate(counts, indices)
     clicked = markers_seen_from(FRONT, points, triangles, truth)
     given = list(names or clicked)
@@ -27,7 +29,11 @@ def _rig(points, counts, indices, truth, names=None):
         result = rig_mesh(PolygonMesh(points, counts, indices, name="character"),
                           Markers(tuple(given), np.array(list(clicked.values()))),
                           options=None)
-    back = dict(zip(given, clicked))
+    return result, dict(zip(given, clicked)), caught
+
+
+def _rig(points, counts, indices, truth, names=None):
+    result, back, caught = _rigged(points, counts, indices, truth, names)
     height = np.ptp(points[:, 1])
     placed = {back[n]: p for n, p in zip(result.marker_names, result.skeleton.positions)}
     error = {n: 100 * np.linalg.norm(placed[n] - truth[n]) / height for n in truth}
@@ -127,6 +133,22 @@ def test_markers_with_unknown_names_still_get_the_humanoid_tree(which):
     *mesh, truth = _subject(which)
     parents, error, caught = _rig(*mesh, truth, _renamed(truth))
     assert parents == CMU_PARENTS
+
+
+@pytest.mark.parametrize("which", ["quaternius_male", "skirt", "mh_base_neutral"])
+def test_unnamed_markers_get_the_joint_frames_named_ones_do(which):
+    """The tree guesses unnamed markers' sides along a front-back axis of either sign; the
+    toes of the roles it gives them say which way the body faces, so every joint's frame
+    has its +Z to the front as the named rig's has (the skirt's and the MakeHuman body's
+    had pointed backwards; the joints themselves are placed without roles, a little apart)."""
+    *mesh, truth = _subject(which)
+    frames = []
+    for names in (None, _renamed(truth)):
+        result, back, _ = _rigged(*mesh, truth, names)
+        frames.append({back[n]: m for n, m in zip(result.marker_names,
+                                                   result.skeleton.bind_transforms)})
+    fronts = {n: float(frames[0][n][:3, 2] @ frames[1][n][:3, 2]) for n in truth}
+    assert min(fronts.values()) > 0.9, fronts
 
 
 @pytest.mark.parametrize("which", ["robot_expressive", "mannequin"])

@@ -1,0 +1,33 @@
+"""What the ``tree`` stage refuses before a rig is used: a body that does not stand on the
+up axis, and left and right named from the viewer's side. Each is a rig that would
+validate and be wrong (:class:`~kinskel_usd.errors.ImplausibleRigError`)."""
+from __future__ import annotations
+
+from ..errors import ImplausibleRigError
+from ..geometry.humanoid_tree import STANDING_TILT, crossed_sides, trunk_tilt
+from ..options import axis_name
+
+
+def check_standing(name, roles, positions, up):
+    """A body whose trunk does not stand on the up axis (lying, upside down) is refused,
+    naming the axis it does stand on."""
+    tilt = trunk_tilt(roles, positions, up)
+    if tilt is None or tilt[0] <= STANDING_TILT:
+        return
+    degrees, direction = tilt
+    raise ImplausibleRigError(
+        f"{name}: the body stands along {axis_name(direction)}, {degrees:.0f} degrees from "
+        f"the up axis {axis_name(up)} (hips to head): lying or upside down, its joints' frames "
+        f"would point the wrong way; pass --up {axis_name(direction)} (or set the stage's "
+        "upAxis); nothing was written")
+
+
+def check_sides(name, roles, positions, up, names):
+    """Left and right named from the viewer's side (the body's left called right) are
+    refused: the rig would be its mirror image, every clip played on the other side."""
+    crossed, front = crossed_sides(roles, positions, up)
+    if crossed:
+        raise ImplausibleRigError(
+            f"{name}: {', '.join(names[j] for j in crossed)} on the body's right (it faces "
+            f"{axis_name(front)}, where its toes point): Left and Right are the character's own "
+            "sides, not the viewer's; swap those markers' names; nothing was written")
