@@ -179,7 +179,9 @@ def retarget(motion, skeleton, *, up=(0.0, 1.0, 0.0), joint_map=None, reference_
         mapping = JointMap(dict(joint_map), tuple(n for n in target_names if n not in joint_map),
                            tuple(n for n in motion.names if n not in joint_map.values()))
     if not mapping.pairs:
-        raise BadInputError("no target joint could be mapped to a source joint (pass --map)")
+        raise BadInputError(f"none of the skeleton's joints ({', '.join(target_names[:6])}"
+                            f"{' …' if len(target_names) > 6 else ''}) could be mapped to a joint "
+                            "of the clip by name; pass --map to say which joints are which")
     if joint_map is None and not _legs_mapped(mapping.pairs, target_names):
         raise BadInputError(f"the clip has no legs kinskel can map (its joints: "
                             f"{', '.join(motion.names[:8])}{' …' if len(motion.names) > 8 else ''}); "
