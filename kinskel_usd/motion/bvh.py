@@ -255,6 +255,7 @@ def _motion(body, columns, name, notes):
         flat = np.array([_number(t) for t in numbers], dtype=np.float64)
     if columns == 0:
         raise BadInputError(f"{name}: no joint has channels")
+    flat, made = _frames_by_line(body, flat, columns, name, notes)
     rows = len(flat) // columns
     if len(flat) % columns:
         notes.append(f"{name}: the last frame is incomplete ({len(flat) % columns} of {columns} "
@@ -265,10 +266,39 @@ def _motion(body, columns, name, notes):
         notes.append(f"{name}: Frames says {declared} but the file holds {rows}; using {rows}")
     values = flat[:rows * columns].reshape(rows, columns)
     bad = ~np.isfinite(values)
+    if bad.sum() > made * columns:  # beyond the frame lines said above
+        notes.append(f"{name}: {int(bad.sum()) - made * columns} non-finite value(s) repaired "
+                     "from neighbouring frames")
     if bad.any():
-        notes.append(f"{name}: {int(bad.sum())} non-finite value(s) repaired from neighbouring frames")
         values = _repaired(values, bad)
     return values, frame_time
+
+
+def _frames_by_line(body, flat, columns, name, notes):
+    """The values with a frame line that holds too few or too many (cut short, two run
+    together) made a frame of NaNs, repaired from its neighbours below, so that the frames
+    after it keep their channels; a cut-off last line is left for the caller to drop. Where
+    no line holds one frame (frames wrapped over several lines), the values as they come.
+    Returns ``(values, frames made of NaNs)``."""
+    lines = body.splitlines()
+    start = next((k for k, line in enumerate(lines) if line.strip().lower().startswith("frame time")), None)
+    if start is None:
+        return flat, 0
+    counts = np.array([len(line.split()) for line in lines[start + 1:]])
+    lengths = counts[counts > 0]
+    if lengths.sum() != len(flat) or not (lengths == columns).any():
+        return flat, 0
+    cut = lengths[-1] if lengths[-1] < columns else 0  # the file cut off in its last frame
+    lengths = lengths[:-1] if cut else lengths
+    if (lengths == columns).all():
+        return flat, 0
+    ends = np.cumsum(lengths)
+    odd = np.flatnonzero(lengths != columns)
+    notes.append(f"{name}: {len(odd)} frame line(s) do not hold {columns} values (frame "
+                 f"{odd[0] + 1} holds {lengths[odd[0]]}); repaired from neighbouring frames")
+    frames = [flat[end - n:end] if n == columns else np.full(columns, np.nan)
+              for end, n in zip(ends, lengths)]
+    return np.concatenate(frames + [flat[len(flat) - cut:]]), len(odd)
 
 
 def _number(token):

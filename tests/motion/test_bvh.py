@@ -98,6 +98,26 @@ def test_non_finite_values_are_repaired_from_neighbours(bad):
     assert motion.values[2, 7] == pytest.approx((values[1, 7] + values[3, 7]) / 2)
 
 
+@pytest.mark.parametrize("cut", [4, 200])
+def test_a_frame_line_cut_short_or_run_on_is_repaired_and_the_frames_after_it_kept(cut):
+    """A frame line with too few values (or too many: two run together) is one frame to
+    repair from its neighbours; the values are not read on into the next frames, every
+    one of which would then have its channels shifted."""
+    text, values = bvh_text("ZYX", frames=6)
+    lines = text.split("\n")
+    row = lines[-5].split()  # frame 2 of 0..5
+    lines[-5] = " ".join((row + row)[:cut])
+    with pytest.warns(UserWarning) as caught:
+        motion = parse_bvh("\n".join(lines))
+    said = [str(w.message) for w in caught]
+    assert any(f"frame 3 holds {min(cut, 2 * len(row))}" in m for m in said), said
+    assert not any("non-finite" in m or "incomplete" in m for m in said), said
+    assert motion.frames == 6
+    keep = [0, 1, 3, 4, 5]
+    assert np.allclose(motion.values[keep], values[keep])
+    assert np.allclose(motion.values[2], (values[1] + values[3]) / 2)
+
+
 @pytest.mark.parametrize("text, message", [
     ("hello world", "no HIERARCHY"),
     ("HIERARCHY\nMOTION\nFrames: 0\nFrame Time: 0.1\n", "no joints"),
