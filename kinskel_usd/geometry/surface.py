@@ -43,6 +43,11 @@ class Surface:
         The body's faces were wound inwards (the body shells enclose a negative volume) and
         ``triangles`` are turned to face outwards, as the rays through the body expect; the
         input's own triangles (the full surface of a proxy) are to be turned too.
+    full_triangles : (T, 3) int64 ndarray or None
+        A proxy's full surface wound as its ``triangles`` are, where some of the input's
+        triangles were wound against their neighbours
+        (:func:`~kinskel_usd.geometry.winding.consistent_winding`); None: the input's own,
+        turned with ``turned``.
     """
 
     vertices: np.ndarray
@@ -53,6 +58,7 @@ class Surface:
     dropped_triangles: int = 0
     carried: bool = False
     turned: bool = False
+    full_triangles: np.ndarray | None = None
 
     def to_input_units(self, positions):
         """Map normalised positions ``(..., 3)`` back to the input's units."""

@@ -57,6 +57,7 @@ from ..geometry.skeleton_graph import (cluster_links, connect_components, joint_
 from ..geometry.skinning import (closest_on_surface, interpolated_weights,
                                  parts_follow_one_bone, rigid_weights)
 from ..geometry.surface import enclosed_volume, is_closed, prepare_surface
+from ..geometry.winding import consistent_winding
 from ..model import AUTO, Markers, MeshRig, PolygonMesh, RigReport, Skeleton, SkinWeights
 from ..options import RigOptions
 from ..skeleton_tree import reindexed, topological_order
@@ -127,20 +128,30 @@ def proxy(surface, *, options, progress=None):
     if body.non_manifold_edges:
         warnings.warn(f"the body's surface has {body.non_manifold_edges} non-manifold edge(s); "
                       "the rig goes on")
+    # triangles wound against their neighbours (a part mirrored without its faces turned)
+    # wound as theirs are, on the proxy (whose decimation keeps the winding), and on the
+    # full surface only where the proxy has any
+    triangles, flipped = consistent_winding(body.triangles)
+    full = None
+    if flipped.any():
+        warnings.warn(f"{flipped.mean():.1%} of the body's triangles are wound against their "
+                      "neighbours (a part mirrored without its faces turned?); rigged as if "
+                      "wound as those are, the mesh left as it is")
+        full = consistent_winding(surface.triangles)[0] if body.carried else None
     # faces wound inwards (a flipped mesh, a mirror exported wrong) turned outwards: measured
-    # on the body shells (a floor disc's cone would outweigh the body) of the proxy, whose
-    # decimation keeps the winding; a body's holes leave the sign as it is
-    turned = enclosed_volume(body.vertices, body.triangles) < 0
+    # on the body shells (a floor disc's cone would outweigh the body) of the proxy; a
+    # body's holes leave the sign as it is
+    turned = enclosed_volume(body.vertices, triangles) < 0
     if turned:
         warnings.warn("the body's faces point into it (their winding encloses a negative "
                       "volume); rigged as if turned outwards, the mesh left as it is")
-    if not body.carried and not turned:
-        return surface
-    triangles = body.triangles[:, ::-1].copy() if turned else body.triangles
+        triangles = triangles[:, ::-1].copy()
+        full = None if full is None else full[:, ::-1].copy()
     if not body.carried:
-        return replace(surface, triangles=triangles, turned=True)
+        return replace(surface, triangles=triangles, turned=bool(turned)) if turned or flipped.any() else surface
     return replace(surface, vertices=body.vertices, triangles=triangles,
-                   point_vertex=np.zeros(0, dtype=np.int64), carried=True, turned=bool(turned))
+                   point_vertex=np.zeros(0, dtype=np.int64), carried=True, turned=bool(turned),
+                   full_triangles=full)
 
 
 def contract(surface, *, options, progress=None):
@@ -151,13 +162,15 @@ def contract(surface, *, options, progress=None):
 
 def place(full, surface, contracted, markers, roles, up, *, options):
     """Each marker's joint inside the body; on a proxy, the viewing lines' ends through
-    the body taken on the full surface."""
+    the body taken on the full surface (wound as the proxy is)."""
+    wound = surface.full_triangles
+    if wound is None:
+        wound = full.triangles[:, ::-1] if surface.turned else full.triangles
     return place_joints(surface.vertices, surface.triangles, contracted.vertices,
                         surface.to_normalised(markers.positions), roles,
                         up=np.asarray(up, dtype=np.float64), neighbours=options.neighbours,
                         names=markers.names, trunk_depth=TRUNK_DEPTHS[options.spine],
-                        full_surface=(full.vertices, full.triangles[:, ::-1] if surface.turned
-                                      else full.triangles) if surface.carried else None,
+                        full_surface=(full.vertices, wound) if surface.carried else None,
                         from_front=np.array([source == AUTO for source in markers.sources]))
 
 
