@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .surface import edge_uses, mesh_parts, triangle_areas, used_vertices
+from .surface import distinct_triangles, edge_uses, mesh_parts, triangle_areas, used_vertices
 
 #: Bodies with more vertices than this are computed on a proxy of PROXY_VERTICES.
 PROXY_FROM = 24_000
@@ -50,6 +50,9 @@ class BodyProxy:
         Open boundary loops of the body shells (edges used by one triangle).
     non_manifold_edges : int
         Edges of the body shells used by more than two triangles.
+    repeated_triangles : int
+        Triangles left out for repeating another on the same corners (see
+        :func:`~kinskel_usd.geometry.surface.distinct_triangles`).
     """
 
     vertices: np.ndarray
@@ -59,6 +62,7 @@ class BodyProxy:
     loose_area: float = 0.0
     holes: int = 0
     non_manifold_edges: int = 0
+    repeated_triangles: int = 0
 
 
 def body_proxy(vertices, triangles, *, proxy_from=PROXY_FROM, proxy_vertices=PROXY_VERTICES,
@@ -84,6 +88,11 @@ def body_proxy(vertices, triangles, *, proxy_from=PROXY_FROM, proxy_vertices=PRO
     if progress:
         progress(0, 2, f"finding the body among {len(vertices):,} vertices")
     edges, uses = edge_uses(triangles)
+    repeated = 0
+    if (uses > 2).any():  # a repeated triangle makes its edges over-used
+        triangles, repeated = distinct_triangles(triangles)
+        if repeated:
+            edges, uses = edge_uses(triangles)
     keep, loose, loose_area = _body_triangles(vertices, triangles, edges, uses)
     body = triangles[keep] if loose else triangles  # keep is all True without loose shells
     if loose:
@@ -106,7 +115,8 @@ def body_proxy(vertices, triangles, *, proxy_from=PROXY_FROM, proxy_vertices=PRO
             carried = True  # vertices no triangle keeps
     if progress:
         progress(2, 2, f"proxy of {len(points):,} vertices")
-    return BodyProxy(points, faces, bool(carried), loose, loose_area, holes, non_manifold)
+    return BodyProxy(points, faces, bool(carried), loose, loose_area, holes, non_manifold,
+                     repeated)
 
 
 def _body_triangles(vertices, triangles, edges, uses):

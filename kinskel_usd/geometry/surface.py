@@ -201,6 +201,15 @@ def prepare_surface(points, face_counts, face_indices, *, name="mesh"):
                    centre, scale, dropped)
 
 
+def distinct_triangles(triangles):
+    """``(triangles, repeated)``: each triangle once, whichever way round it is wound (the
+    first of those on the same three corners kept), and how many were left out (a
+    double-sided export's back faces: each face again, wound the other way)."""
+    first, _ = distinct_rows(np.sort(triangles, axis=1))
+    first = np.sort(first)
+    return triangles[first], len(triangles) - len(first)
+
+
 def distinct_rows(keys):
     """``np.unique(keys, axis=0, return_index=True, return_inverse=True)[1:]`` for an
     ``(n, k)`` int array, by a lexicographic sort (0.19 s where ``np.unique`` took 0.50 s

@@ -56,7 +56,7 @@ from ..geometry.skeleton_graph import (cluster_links, connect_components, joint_
                                        joint_tree, root_joint)
 from ..geometry.skinning import (closest_on_surface, interpolated_weights,
                                  parts_follow_one_bone, rigid_weights)
-from ..geometry.surface import enclosed_volume, is_closed, prepare_surface
+from ..geometry.surface import distinct_triangles, enclosed_volume, is_closed, prepare_surface
 from ..geometry.winding import consistent_winding
 from ..model import AUTO, Markers, MeshRig, PolygonMesh, RigReport, Skeleton, SkinWeights
 from ..options import RigOptions
@@ -128,27 +128,30 @@ def proxy(surface, *, options, progress=None):
     if body.non_manifold_edges:
         warnings.warn(f"the body's surface has {body.non_manifold_edges} non-manifold edge(s); "
                       "the rig goes on")
-    # triangles wound against their neighbours (a part mirrored without its faces turned)
-    # wound as theirs are, on the proxy (whose decimation keeps the winding), and on the
-    # full surface only where the proxy has any
+    if body.repeated_triangles:
+        warnings.warn(f"{body.repeated_triangles} triangle(s) repeat others on the same corners "
+                      "(a double-sided export's back faces?); each counted once")
+    # triangles wound against their neighbours wound as theirs are, on the proxy (whose
+    # decimation keeps the winding), and on the full surface only where the proxy has any
     triangles, flipped = consistent_winding(body.triangles)
-    full = None
+    full = distinct_triangles(surface.triangles)[0] if body.repeated_triangles else None
     if flipped.any():
         warnings.warn(f"{flipped.mean():.1%} of the body's triangles are wound against their "
                       "neighbours (a part mirrored without its faces turned?); rigged as if "
                       "wound as those are, the mesh left as it is")
-        full = consistent_winding(surface.triangles)[0] if body.carried else None
+        full = consistent_winding(surface.triangles if full is None else full)[0]
     # faces wound inwards (a flipped mesh, a mirror exported wrong) turned outwards: measured
-    # on the body shells (a floor disc's cone would outweigh the body) of the proxy; a
-    # body's holes leave the sign as it is
+    # on the proxy's body shells (a floor disc's cone would outweigh the body); holes leave
+    # the sign as it is
     turned = enclosed_volume(body.vertices, triangles) < 0
     if turned:
         warnings.warn("the body's faces point into it (their winding encloses a negative "
                       "volume); rigged as if turned outwards, the mesh left as it is")
         triangles = triangles[:, ::-1].copy()
         full = None if full is None else full[:, ::-1].copy()
-    if not body.carried:
-        return replace(surface, triangles=triangles, turned=bool(turned)) if turned or flipped.any() else surface
+    if not body.carried:  # the same vertices
+        changed = turned or flipped.any() or body.repeated_triangles
+        return replace(surface, triangles=triangles, turned=bool(turned)) if changed else surface
     return replace(surface, vertices=body.vertices, triangles=triangles,
                    point_vertex=np.zeros(0, dtype=np.int64), carried=True, turned=bool(turned),
                    full_triangles=full)

@@ -70,3 +70,22 @@ def test_a_part_mirrored_without_its_faces_turned_rigs_as_the_clean_body(humanoi
     assert np.linalg.norm(joints - clean, axis=1).max() < 0.002 * height
     share = f"{turned.mean():.1%} of the body's triangles are wound against their neighbours"
     assert any(share in m for m in said), said
+
+
+def test_a_double_sided_export_rigs_as_its_one_sided_body(humanoid):
+    """Each face again, wound the other way (back faces baked in by an exporter), on the
+    same points or on copies of them: each face is taken once, warned about. Before, the
+    joints moved 7.8 % of the height (each face's twin cancelled its crossings), and
+    proposing found no surface in front of the hips."""
+    from kinskel_usd.geometry.surface import distinct_triangles
+
+    points, triangles, markers = humanoid
+    clean, _ = _joints(points, triangles, markers)
+    doubled = np.vstack([triangles, triangles[:, ::-1]])
+    assert np.array_equal(distinct_triangles(doubled)[0], triangles)
+    assert distinct_triangles(doubled)[1] == len(triangles)
+    copies = np.vstack([points, points]), np.vstack([triangles, triangles[:, ::-1] + len(points)])
+    for shape in ((points, doubled), copies):
+        joints, said = _joints(*shape, markers)
+        assert np.linalg.norm(joints - clean, axis=1).max() < 1e-9 * np.ptp(points[:, 1])
+        assert any(f"{len(triangles)} triangle(s) repeat others" in m for m in said), said

@@ -77,6 +77,21 @@ def test_a_cached_stage_is_keyed_on_its_inputs_and_its_option_fields(tmp_path):
     assert run_stages(STAGES, moved, options=Settings(), cache=cache).cache("scaled") == "miss"
 
 
+@pytest.mark.filterwarnings("ignore:adding")
+def test_a_result_cached_by_other_code_is_not_reused(tmp_path, monkeypatch):
+    """An upgrade, or an edit of the geometry or of the stages, keys the cache anew."""
+    from kinskel_usd.pipeline import runner
+
+    cache = StageCache(tmp_path)
+    inputs = {"a": np.ones(3), "b": np.arange(3.0)}
+    assert run_stages(STAGES, inputs, options=Settings(), cache=cache).cache("scaled") == "miss"
+    assert run_stages(STAGES, inputs, options=Settings(), cache=cache).cache("scaled") == "hit"
+    digest = runner._code_digest()
+    assert len(digest) == 64
+    monkeypatch.setattr(runner, "_code_digest", lambda: "other code")
+    assert run_stages(STAGES, inputs, options=Settings(), cache=cache).cache("scaled") == "miss"
+
+
 def test_results_round_trip_through_the_cache_without_pickle(tmp_path):
     from kinskel_usd.geometry.contraction import Contraction
 
