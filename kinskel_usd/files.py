@@ -5,6 +5,7 @@ and never touches a previous one.
 """
 from __future__ import annotations
 
+import functools
 import os
 import tempfile
 from contextlib import contextmanager
@@ -43,6 +44,22 @@ def write_text(path, text):
         Path(temporary).write_text(text, encoding="utf-8")
 
 
+@functools.lru_cache(maxsize=1)
+def code_digest():
+    """A digest of kinskel's own code (its modules' bytes): what is kept from a run (a
+    cached stage result, an output's inputs digest) is not taken for what other code would
+    make, whether kinskel was upgraded or edited within a version (a contraction cached by
+    an earlier build of 0.1.0 moved joints 0.12 % of the height from what the code gives)."""
+    import hashlib
+
+    package = Path(__file__).resolve().parent
+    digest = hashlib.sha256()
+    for path in sorted(package.rglob("*.py")):
+        digest.update(path.relative_to(package).as_posix().encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
 def inputs_digest(kind, sources, settings):
     """A digest of what makes an output: the verb, its input files' bytes (or values given
     in their place), the settings that change the result, and kinskel's version. An output
@@ -62,7 +79,7 @@ def inputs_digest(kind, sources, settings):
 
     from . import __version__
 
-    digest = hashlib.sha256(f"kinskel {__version__} {kind}".encode())
+    digest = hashlib.sha256(f"kinskel {__version__} {code_digest()} {kind}".encode())
     for source in sources:
         if isinstance(source, (str, Path)) and Path(source).is_file():
             digest.update(b"file")

@@ -9,7 +9,6 @@ added (:func:`replace_stage`, :func:`insert_stage`) without touching the others.
 """
 from __future__ import annotations
 
-import functools
 import hashlib
 import json
 import logging
@@ -17,12 +16,12 @@ import time
 import warnings
 from contextlib import contextmanager
 from dataclasses import dataclass, field, fields, is_dataclass, replace
-from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
 from ..errors import KinskelError
+from ..files import code_digest
 from .beside import StageHelper, ready_beside
 
 log = logging.getLogger(__name__)
@@ -286,22 +285,7 @@ def _stage_key(stage, options, input_keys):
     digest = hashlib.sha256()
     option_values = {name: repr(getattr(options, name)) for name in stage.option_fields}
     digest.update(json.dumps([stage.name, stage.version, option_values, input_keys,
-                              _code_digest()]).encode())
-    return digest.hexdigest()
-
-
-@functools.lru_cache(maxsize=1)
-def _code_digest():
-    """A digest of the code stage results come from (the geometry and the stages): a
-    result cached by other code is not reused, whether kinskel was upgraded or edited
-    (the contraction had changed at float precision over releases of one version, and a
-    cached one moved joints by 0.12 % of the height from what the code gives)."""
-    package = Path(__file__).resolve().parents[1]
-    digest = hashlib.sha256()
-    for path in sorted([*package.glob("geometry/*.py"), *package.glob("pipeline/*.py"),
-                        package / "model.py", package / "roles.py"]):
-        digest.update(path.name.encode())
-        digest.update(path.read_bytes() if path.is_file() else b"")
+                              code_digest()]).encode())
     return digest.hexdigest()
 
 

@@ -86,9 +86,8 @@ def test_a_result_cached_by_other_code_is_not_reused(tmp_path, monkeypatch):
     inputs = {"a": np.ones(3), "b": np.arange(3.0)}
     assert run_stages(STAGES, inputs, options=Settings(), cache=cache).cache("scaled") == "miss"
     assert run_stages(STAGES, inputs, options=Settings(), cache=cache).cache("scaled") == "hit"
-    digest = runner._code_digest()
-    assert len(digest) == 64
-    monkeypatch.setattr(runner, "_code_digest", lambda: "other code")
+    assert len(runner.code_digest()) == 64
+    monkeypatch.setattr(runner, "code_digest", lambda: "other code")
     assert run_stages(STAGES, inputs, options=Settings(), cache=cache).cache("scaled") == "miss"
 
 
