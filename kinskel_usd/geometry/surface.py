@@ -161,7 +161,12 @@ def prepare_surface(points, face_counts, face_indices, *, name="mesh"):
         If nothing but degenerate faces is left, or the mesh has no extent.
     """
     points = np.asarray(points, dtype=np.float64)
-    lo, hi = points.min(axis=0), points.max(axis=0)
+    # the extent of the points the faces use: a stray point far away (an exporter's spare
+    # vertex a million units off) would shrink the body to a few weld cells
+    in_faces = np.zeros(len(points), dtype=bool)
+    in_faces[np.asarray(face_indices, dtype=np.int64)] = True
+    placed = points if in_faces.all() or not in_faces.any() else points[in_faces]
+    lo, hi = placed.min(axis=0), placed.max(axis=0)
     scale = float(np.linalg.norm(hi - lo))
     if not scale > 0:
         raise BadInputError(f"{name}: all points coincide; the mesh has no extent")

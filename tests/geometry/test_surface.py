@@ -40,6 +40,22 @@ def test_scale_is_normalised_and_input_untouched():
     assert np.isclose(np.linalg.norm(np.ptp(surface.vertices, axis=0)), 1.0)
 
 
+def test_a_stray_point_no_face_uses_does_not_set_the_scale():
+    """An exporter's spare vertex a million units off: the body keeps its size (it had been
+    shrunk to a few weld cells, its joints 6.6 % of the height off), and the stray point maps
+    to the body's nearest vertex."""
+    import trimesh
+
+    sphere = trimesh.creation.icosphere(3)
+    points = np.vstack([sphere.vertices, [[1e6, 1e6, 1e6]]])
+    faces = np.asarray(sphere.faces)
+    surface = prepare_surface(points, np.full(len(faces), 3), faces.ravel())
+    assert len(surface.vertices) == len(sphere.vertices) and len(surface.triangles) == len(faces)
+    assert np.isclose(np.linalg.norm(np.ptp(surface.vertices, axis=0)), 1.0, rtol=1e-3)
+    nearest = sphere.vertices[np.argmin(np.linalg.norm(sphere.vertices - 1e6, axis=1))]
+    assert np.allclose(surface.to_input_units(surface.vertices[surface.point_vertex[-1]]), nearest)
+
+
 def test_polygon_mesh_checks_its_input():
     with pytest.raises(BadInputError, match="not finite"):
         PolygonMesh([[0, 0, np.nan], [1, 0, 0], [0, 1, 0]], [3], [0, 1, 2], name="m")
