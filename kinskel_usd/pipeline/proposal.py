@@ -63,6 +63,7 @@ def complete_markers(mesh, surface, given, up, *, options):
         (a BadInputError) The mesh is not a standing humanoid, saying what was not found;
         or joints were not found on it (confidence under ``NOT_FOUND``), naming them.
     """
+    _check_on_the_body(mesh, surface, given)
     wanted = options.propose == "missing" or (options.propose == "auto" and len(given) < FULL_SET)
     if not wanted:
         if len(given) < MIN_MARKERS:
@@ -151,6 +152,36 @@ def _known_slots(mesh, given, up):
 _CLICK = {"arm": "LeftArm, LeftForeArm, LeftHand (or the Right ones)",
           "leg": "LeftUpLeg, LeftLeg, LeftFoot (or the Right ones)",
           "head": "Neck, Head"}
+
+
+#: A marker farther than this share of the body's size outside its bounding box marks no
+#: place on it (markers in other units than the stage's, or made for another mesh).
+OFF_THE_BODY = 0.5
+
+
+def _check_on_the_body(mesh, surface, given):
+    """Refuse markers that lie far off the body, naming the farthest, and the units they
+    seem to be in when all of them are off by a power of ten."""
+    if not len(given):
+        return
+    body = surface.to_input_units(surface.vertices)
+    low, high = body.min(axis=0), body.max(axis=0)
+    size = float(np.linalg.norm(high - low))
+    outside = np.linalg.norm(np.maximum(low - given.positions, 0.0)
+                             + np.maximum(given.positions - high, 0.0), axis=1) / size
+    if outside.max() <= OFF_THE_BODY:
+        return
+    far = int(np.argmax(outside))
+    why = "markers for another mesh, or in other units than the stage's?"
+    span = float(np.linalg.norm(np.ptp(given.positions, axis=0))) / size
+    if len(given) > 2 and (outside > OFF_THE_BODY).all() and span > 0:
+        power = round(float(np.log10(span)))
+        if power and abs(np.log10(span) - power) < 0.1:
+            why = f"they span {10.0 ** power:g} times the body: in other units than the stage's?"
+    raise BadInputError(
+        f"{mesh.name}: marker {given.names[far]!r} lies {outside[far]:.3g} times the body's "
+        f"size outside it ({int((outside > OFF_THE_BODY).sum())} of {len(given)} markers are "
+        f"that far off): {why}")
 
 
 #: A body longer than this times its height along a horizontal axis lies on it.

@@ -287,6 +287,21 @@ def _(path):
                   Markers(("RightLeg", "LeftLeg"), markers.positions[knees]))
 
 
+@case("markers in centimetres on a stage in metres", 2,
+      "of 19 markers are that far off): they span 100 times the body: in other units")
+def _(path):
+    points, counts, indices, markers = _humanoid()
+    return _write(path, points, counts, indices, Markers(markers.names, markers.positions * 100))
+
+
+@case("one marker typed a body's length off", 2, "marker 'LeftLeg' lies 1.")
+def _(path):
+    points, counts, indices, markers = _humanoid()
+    positions = markers.positions.copy()
+    positions[markers.names.index("LeftLeg")] += [0, 0, 4.0]
+    return _write(path, points, counts, indices, Markers(markers.names, positions))
+
+
 @case("a marker far from the surface", 0, "away from the surface")
 def _(path):
     points, counts, indices, markers = _humanoid()
