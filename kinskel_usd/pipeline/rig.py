@@ -2,7 +2,8 @@
 
     intake    mesh                                   -> Surface (triangles, welded, unit size)
     proxy     surface                                -> Surface the rig is computed on: the body
-                                                        shells, simplified when big
+                                                        shells, simplified when big, its
+                                                        defects mended (pipeline/body_surface.py)
     markers   mesh, proxy, given markers, up         -> Markers (the given ones, and proposals
                                                         for the standard joints they leave out)
     roles     markers                                -> JointRoles (read from the names once)
@@ -51,16 +52,15 @@ from ..geometry.humanoid_tree import (attach_unplaced, crossed_sides, named_link
                                       named_parents, tree_faults)
 from ..geometry.humanoid_roles import humanoid_roles
 from ..geometry.inside import InsideGrid
-from ..geometry.proxy import body_proxy
 from ..geometry.skeleton_graph import (cluster_links, connect_components, joint_clusters,
                                        joint_tree, root_joint)
 from ..geometry.skinning import (closest_on_surface, interpolated_weights,
                                  parts_follow_one_bone, rigid_weights)
-from ..geometry.surface import distinct_triangles, enclosed_volume, is_closed, prepare_surface
-from ..geometry.winding import consistent_winding
+from ..geometry.surface import is_closed, prepare_surface
 from ..model import AUTO, Markers, MeshRig, PolygonMesh, RigReport, Skeleton, SkinWeights
 from ..options import RigOptions
 from ..skeleton_tree import reindexed, topological_order
+from .body_surface import proxy
 from .proposal import complete_markers, marker_roles
 from .runner import Stage, recorded_warnings, run_stages
 from .stage_cache import StageCache
@@ -114,47 +114,6 @@ def _stepped(progress, message):
     if progress is None:
         return None
     return lambda done, total: progress(done, total, f"{message}: {done:,} of {total:,}")
-
-
-def proxy(surface, *, options, progress=None):
-    """The surface the rig is computed on: the body shells (loose ones left out), simplified
-    when the body has many vertices (see :mod:`kinskel_usd.geometry.proxy`)."""
-    body = body_proxy(surface.vertices, surface.triangles, progress=progress)
-    if body.loose_shells:
-        warnings.warn(f"{body.loose_shells} loose shell(s) ({body.loose_area:.1%} of the surface: "
-                      "bits, a floor, a flat patch) follow the nearest body part")
-    if body.holes:
-        warnings.warn(f"the body's surface has {body.holes} hole(s); the rig goes on")
-    if body.non_manifold_edges:
-        warnings.warn(f"the body's surface has {body.non_manifold_edges} non-manifold edge(s); "
-                      "the rig goes on")
-    if body.repeated_triangles:
-        warnings.warn(f"{body.repeated_triangles} triangle(s) repeat others on the same corners "
-                      "(a double-sided export's back faces?); each counted once")
-    # triangles wound against their neighbours wound as theirs are, on the proxy (whose
-    # decimation keeps the winding), and on the full surface only where the proxy has any
-    triangles, flipped = consistent_winding(body.triangles)
-    full = distinct_triangles(surface.triangles)[0] if body.repeated_triangles else None
-    if flipped.any():
-        warnings.warn(f"{flipped.mean():.1%} of the body's triangles are wound against their "
-                      "neighbours (a part mirrored without its faces turned?); rigged as if "
-                      "wound as those are, the mesh left as it is")
-        full = consistent_winding(surface.triangles if full is None else full)[0]
-    # faces wound inwards (a flipped mesh, a mirror exported wrong) turned outwards: measured
-    # on the proxy's body shells (a floor disc's cone would outweigh the body); holes leave
-    # the sign as it is
-    turned = enclosed_volume(body.vertices, triangles) < 0
-    if turned:
-        warnings.warn("the body's faces point into it (their winding encloses a negative "
-                      "volume); rigged as if turned outwards, the mesh left as it is")
-        triangles = triangles[:, ::-1].copy()
-        full = None if full is None else full[:, ::-1].copy()
-    if not body.carried:  # the same vertices
-        changed = turned or flipped.any() or body.repeated_triangles
-        return replace(surface, triangles=triangles, turned=bool(turned)) if changed else surface
-    return replace(surface, vertices=body.vertices, triangles=triangles,
-                   point_vertex=np.zeros(0, dtype=np.int64), carried=True, turned=bool(turned),
-                   full_triangles=full)
 
 
 def contract(surface, *, options, progress=None):

@@ -169,10 +169,9 @@ def _(path):
 def _(path):
     points, counts, indices, markers = _humanoid()
 
-    def move(stage):
+    def move(stage):  # the markers, under /Char too, move with the mesh
         UsdGeom.Xformable(stage.GetPrimAtPath("/Char")).AddTranslateOp().Set(Gf.Vec3d(2, 0, 1))
-    moved = Markers(markers.names, markers.positions + [2, 0, 1])
-    return _write(path, points, counts, indices, moved, extra=move)
+    return _write(path, points, counts, indices, markers, extra=move)
 
 
 @case("a parent scaled to 0 (hidden the animator's way)", 2, "its world transform flattens it")
