@@ -301,6 +301,15 @@ def _(path):
     return _write(path, points, counts, indices, Markers(markers.names, positions))
 
 
+@case("a locator left at the origin, between the feet", 1,
+      "marker 'LeftHand' lies 0.041 of the mesh's size off its surface")
+def _(path):
+    points, counts, indices, markers = _humanoid()
+    positions = markers.positions.copy()
+    positions[markers.names.index("LeftHand")] = 0.0
+    return _write(path, points, counts, indices, Markers(markers.names, positions))
+
+
 @case("a marker far from the surface", 0, "away from the surface")
 def _(path):
     points, counts, indices, markers = _humanoid()
