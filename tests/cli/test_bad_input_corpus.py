@@ -293,29 +293,28 @@ def _(path):
     return _write(path, points, counts, indices, Markers(markers.names, markers.positions * 100))
 
 
-@case("one marker typed a body's length off", 2, "marker 'LeftLeg' lies 1.")
-def _(path):
+def _one_marker_moved(path, name, where):
+    """The humanoid with marker ``name`` moved to ``where(its position)``."""
     points, counts, indices, markers = _humanoid()
     positions = markers.positions.copy()
-    positions[markers.names.index("LeftLeg")] += [0, 0, 4.0]
+    positions[markers.names.index(name)] = where(positions[markers.names.index(name)])
     return _write(path, points, counts, indices, Markers(markers.names, positions))
+
+
+@case("one marker typed a body's length off", 2, "marker 'LeftLeg' lies 1.")
+def _(path):
+    return _one_marker_moved(path, "LeftLeg", lambda p: p + [0, 0, 4.0])
 
 
 @case("a locator left at the origin, between the feet", 1,
       "marker 'LeftHand' lies 0.041 of the mesh's size off its surface")
 def _(path):
-    points, counts, indices, markers = _humanoid()
-    positions = markers.positions.copy()
-    positions[markers.names.index("LeftHand")] = 0.0
-    return _write(path, points, counts, indices, Markers(markers.names, positions))
+    return _one_marker_moved(path, "LeftHand", lambda p: 0.0 * p)
 
 
 @case("a marker far from the surface", 0, "away from the surface")
 def _(path):
-    points, counts, indices, markers = _humanoid()
-    positions = markers.positions.copy()
-    positions[markers.names.index("LeftLeg")] += [0, 0, 0.3]
-    return _write(path, points, counts, indices, Markers(markers.names, positions))
+    return _one_marker_moved(path, "LeftLeg", lambda p: p + [0, 0, 0.3])
 
 
 @case("two markers at the same point", 0)
