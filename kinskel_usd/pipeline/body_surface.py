@@ -32,12 +32,14 @@ def proxy(surface, *, options, progress=None):
     # triangles wound against their neighbours wound as theirs are, on the proxy (whose
     # decimation keeps the winding), and on the full surface only where the proxy has any
     triangles, flipped = consistent_winding(body.triangles)
-    full = distinct_triangles(surface.triangles)[0] if body.repeated_triangles else None
+    # a proxy's full surface (its own triangles) is mended the same way, where it needs it
+    full = distinct_triangles(surface.triangles)[0] if body.carried and body.repeated_triangles else None
     if flipped.any():
         warnings.warn(f"{flipped.mean():.1%} of the body's triangles are wound against their "
                       "neighbours (a part mirrored without its faces turned?); rigged as if "
                       "wound as those are, the mesh left as it is")
-        full = consistent_winding(surface.triangles if full is None else full)[0]
+        if body.carried:
+            full = consistent_winding(surface.triangles if full is None else full)[0]
     # faces wound inwards (a flipped mesh, a mirror exported wrong) turned outwards: measured
     # on the proxy's body shells (a floor disc's cone would outweigh the body); holes leave
     # the sign as it is

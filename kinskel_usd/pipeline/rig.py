@@ -46,7 +46,7 @@ from ..errors import ImplausibleRigError
 from ..forked import fork_is_safe, usable_cores
 from ..geometry.bone_heat import bone_heat_weights, heat_surface, skeleton_bones
 from ..geometry.contraction import contract as contract_surface
-from ..geometry.correspondence import FAR_FROM_SURFACE, TRUNK_DEPTHS, place_joints
+from ..geometry.correspondence import TRUNK_DEPTHS, place_joints
 from ..geometry.frames import joint_frames
 from ..geometry.humanoid_tree import (attach_unplaced, crossed_sides, named_link_gaps,
                                       named_parents, tree_faults)
@@ -64,7 +64,7 @@ from .body_surface import proxy
 from .proposal import complete_markers, marker_roles
 from .runner import Stage, recorded_warnings, run_stages
 from .stage_cache import StageCache
-from .tree_checks import check_sides, check_standing
+from .tree_checks import check_near_its_parent, check_sides, check_standing
 
 #: Input points this near the proxy's surface (normalised units: 0.1 % of the diagonal, more
 #: than simplification moves the surface) take the first proxy point found that near.
@@ -163,7 +163,7 @@ def tree(mesh, surface, contracted, placement, markers, roles, *, options):
         named = np.array([r is not None for r in roles.roles])
         for child, parent, gap in named_link_gaps(surface.vertices, labels, links, positions,
                                                   parents, named):
-            _check_near_its_parent(mesh, surface, markers, placement, child, parent)
+            check_near_its_parent(mesh.name, surface, markers, placement, child, parent)
             warnings.warn(f"joints {names[child]!r} and {names[parent]!r} are linked by their "
                           f"names, but their clusters are {gap * surface.scale:.3g} units apart "
                           "on the mesh: are the markers named right?")
@@ -180,24 +180,6 @@ def tree(mesh, surface, contracted, placement, markers, roles, *, options):
     else:
         check_sides(mesh.name, roles, positions, placement.axes.up, names)
     return JointTree(labels, links, root, parents, topological_order(parents, root), front)
-
-
-def _check_near_its_parent(mesh, surface, markers, placement, child, parent):
-    """A link the mesh disagrees with, one of whose markers lies off the body (a locator
-    left at the origin), is refused naming that marker: its joint is not where the body
-    is, and two signs say so."""
-    from scipy.spatial import cKDTree
-
-    for j in (child, parent):
-        if placement.methods[j] == "inside":  # under the skin, where it was put
-            continue
-        off = float(cKDTree(surface.vertices).query(surface.to_normalised(markers.positions[j]))[0])
-        if off > FAR_FROM_SURFACE * float(np.linalg.norm(np.ptp(surface.vertices, axis=0))):
-            other = markers.names[parent if j == child else child]
-            raise ImplausibleRigError(
-                f"{mesh.name}: marker {markers.names[j]!r} lies {off:.2g} of the mesh's size off "
-                f"its surface, and the part of the mesh its joint takes does not meet that of "
-                f"{other!r}: put the marker on the body over its joint; nothing was written")
 
 
 def frames(placement, joints, *, options):

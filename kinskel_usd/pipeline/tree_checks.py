@@ -1,9 +1,13 @@
 """What the ``tree`` stage refuses before a rig is used: a body that does not stand on the
-up axis, and left and right named from the viewer's side. Each is a rig that would
-validate and be wrong (:class:`~kinskel_usd.errors.ImplausibleRigError`)."""
+up axis, left and right named from the viewer's side, a marker off the body that the mesh
+does not link to its parent. Each is a rig that would validate and be wrong
+(:class:`~kinskel_usd.errors.ImplausibleRigError`)."""
 from __future__ import annotations
 
+import numpy as np
+
 from ..errors import ImplausibleRigError
+from ..geometry.correspondence import FAR_FROM_SURFACE
 from ..geometry.humanoid_tree import STANDING_TILT, crossed_sides, trunk_tilt
 from ..options import axis_name
 
@@ -31,3 +35,21 @@ def check_sides(name, roles, positions, up, names):
             f"{name}: {', '.join(names[j] for j in crossed)} on the body's right (it faces "
             f"{axis_name(front)}, where its toes point): Left and Right are the character's own "
             "sides, not the viewer's; swap those markers' names; nothing was written")
+
+
+def check_near_its_parent(name, surface, markers, placement, child, parent):
+    """A link the mesh disagrees with, one of whose markers lies off the body (a locator
+    left at the origin), is refused naming that marker: its joint is not where the body
+    is, and two signs say so."""
+    from scipy.spatial import cKDTree
+
+    for j in (child, parent):
+        if placement.methods[j] == "inside":  # under the skin, where it was put
+            continue
+        off = float(cKDTree(surface.vertices).query(surface.to_normalised(markers.positions[j]))[0])
+        if off > FAR_FROM_SURFACE * float(np.linalg.norm(np.ptp(surface.vertices, axis=0))):
+            other = markers.names[parent if j == child else child]
+            raise ImplausibleRigError(
+                f"{name}: marker {markers.names[j]!r} lies {off:.2g} of the mesh's size off "
+                f"its surface, and the part of the mesh its joint takes does not meet that of "
+                f"{other!r}: put the marker on the body over its joint; nothing was written")
