@@ -163,7 +163,7 @@ def tree(mesh, surface, contracted, placement, markers, roles, *, options):
         named = np.array([r is not None for r in roles.roles])
         for child, parent, gap in named_link_gaps(surface.vertices, labels, links, positions,
                                                   parents, named):
-            check_near_its_parent(mesh.name, surface, markers, placement, child, parent)
+            check_near_its_parent(mesh.name, surface, markers, placement, child, parent, gap)
             warnings.warn(f"joints {names[child]!r} and {names[parent]!r} are linked by their "
                           f"names, but their clusters are {gap * surface.scale:.3g} units apart "
                           "on the mesh: are the markers named right?")

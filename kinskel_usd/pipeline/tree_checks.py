@@ -37,19 +37,29 @@ def check_sides(name, roles, positions, up, names):
             "sides, not the viewer's; swap those markers' names; nothing was written")
 
 
-def check_near_its_parent(name, surface, markers, placement, child, parent):
-    """A link the mesh disagrees with, one of whose markers lies off the body (a locator
-    left at the origin), is refused naming that marker: its joint is not where the body
-    is, and two signs say so."""
+#: A joint's part of the mesh farther than this share of the mesh's size from its named
+#: parent's is no neighbour's (measured: RobotExpressive's foot, a part of its own under the
+#: shin, 0.11; a hand marker left at the origin, between the feet, 0.35).
+FAR_LINK = 0.2
+
+
+def check_near_its_parent(name, surface, markers, placement, child, parent, gap):
+    """A link the mesh disagrees with (its joints' parts of the mesh ``gap`` apart, a share
+    of the mesh's size), one of whose markers also lies off the body (a locator left at the
+    origin), is refused naming that marker: two signs say its joint is not on the body."""
     from scipy.spatial import cKDTree
 
+    size = float(np.linalg.norm(np.ptp(surface.vertices, axis=0)))
+    if gap <= FAR_LINK * size:
+        return
     for j in (child, parent):
         if placement.methods[j] == "inside":  # under the skin, where it was put
             continue
         off = float(cKDTree(surface.vertices).query(surface.to_normalised(markers.positions[j]))[0])
-        if off > FAR_FROM_SURFACE * float(np.linalg.norm(np.ptp(surface.vertices, axis=0))):
+        if off > FAR_FROM_SURFACE * size:
             other = markers.names[parent if j == child else child]
             raise ImplausibleRigError(
-                f"{name}: marker {markers.names[j]!r} lies {off:.2g} of the mesh's size off "
-                f"its surface, and the part of the mesh its joint takes does not meet that of "
-                f"{other!r}: put the marker on the body over its joint; nothing was written")
+                f"{name}: marker {markers.names[j]!r} lies {off / size:.2g} of the mesh's size "
+                f"off its surface, and the part of the mesh its joint takes is {gap / size:.2g} "
+                f"of it from that of {other!r}: put the marker on the body over its joint; "
+                "nothing was written")
