@@ -17,10 +17,11 @@ DRAWN_INFLUENCES = 4
 def scene_of(stage, *, mesh=None):
     """The drawable content of a stage as a dict (see the module docstring).
 
-    Keys: ``points`` (n, 3) and ``triangles`` (t, 3) of the body mesh in world space;
+    Keys: ``points`` (n, 3) float32 and ``triangles`` (t, 3) uint32 arrays of the body mesh
+    in world space;
     ``joints`` (names), ``parents``, ``bind`` (k, 4, 4 row-major, joint-to-world at bind
-    time); ``indices`` and ``weights`` (n, at most ``DRAWN_INFLUENCES``) when the mesh is
-    bound; ``others``, the stage's other meshes as ``{"mesh", "points", "triangles",
+    time); ``indices`` (uint32) and ``weights`` (float32) arrays (n, at most
+    ``DRAWN_INFLUENCES``) when the mesh is bound, else empty; ``others``, the stage's other meshes as ``{"mesh", "points", "triangles",
     "indices", "weights"}`` (bound ones skinned by the same skeleton, the rest with empty
     ``indices``); ``frames`` (f, k, 4, 4) joint-to-world per frame of the animation (empty
     without one) and ``fps``; ``markers`` {name: [x, y, z]}; ``up`` the stage's up axis
@@ -76,8 +77,9 @@ def _as_it_stands(prim):
     """A mesh in world space as it stands, not skinned."""
     polygons, _ = read_mesh(prim)
     triangles, _ = triangulate(polygons.face_counts, polygons.face_indices)
-    return {"mesh": str(prim.GetPath()), "points": polygons.points.tolist(),
-            "triangles": triangles.tolist(), "indices": [], "weights": []}
+    return {"mesh": str(prim.GetPath()), "points": polygons.points.astype(np.float32),
+            "triangles": triangles.astype(np.uint32), "indices": np.zeros((0, 0), np.uint32),
+            "weights": np.zeros((0, 0), np.float32)}
 
 
 def _skinning(target, skeleton, skeleton_to_world):
@@ -108,4 +110,5 @@ def _skinning(target, skeleton, skeleton_to_world):
         weights = np.take_along_axis(weights, heaviest, axis=1)
         total = weights.sum(axis=1, keepdims=True)
         weights = weights / np.where(total > 0, total, 1.0)
-    return {"points": points.tolist(), "indices": indices.tolist(), "weights": weights.tolist()}
+    return {"points": points.astype(np.float32), "indices": indices.astype(np.uint32),
+            "weights": weights.astype(np.float32)}

@@ -28,16 +28,33 @@ async function call(path, body) {
   return reply;
 }
 
+function unpacked(value) {  // a packed array from the server (base64 bytes and a shape)
+  if (!value || !value.packed) return value;
+  const text = atob(value.data), bytes = new Uint8Array(text.length);
+  for (let i = 0; i < text.length; i++) bytes[i] = text.charCodeAt(i);
+  const array = value.packed === "u4" ? new Uint32Array(bytes.buffer) : new Float32Array(bytes.buffer);
+  return { array, rows: value.shape[0], width: value.shape.length > 1 ? value.shape[1] : 1 };
+}
+
+function unpack(part) {  // a mesh's arrays, in place
+  for (const key of ["points", "triangles", "indices", "weights"]) part[key] = unpacked(part[key]);
+  return part;
+}
+
 function drawn(part, material, inverses) {  // one mesh: skinned by the bones when it is bound
   const geometry = new THREE.BufferGeometry();
-  geometry.setAttribute("position", new THREE.Float32BufferAttribute(part.points.flat(), 3));
-  geometry.setIndex(part.triangles.flat());
+  geometry.setAttribute("position", new THREE.BufferAttribute(part.points.array, 3));
+  geometry.setIndex(new THREE.BufferAttribute(part.triangles.array, 1));
   geometry.computeVertexNormals();
-  if (!inverses || part.weights.length !== part.points.length) return new THREE.Mesh(geometry, material);
-  const index = [], weight = [];
-  part.indices.forEach((row, i) => {
-    for (let k = 0; k < 4; k++) { index.push(row[k] ?? 0); weight.push(part.weights[i][k] ?? 0); }
-  });
+  if (!inverses || part.weights.rows !== part.points.rows) return new THREE.Mesh(geometry, material);
+  const rows = part.points.rows, width = part.weights.width;
+  const index = new Uint16Array(4 * rows), weight = new Float32Array(4 * rows);
+  for (let i = 0; i < rows; i++) {
+    for (let k = 0; k < Math.min(width, 4); k++) {
+      index[4 * i + k] = part.indices.array[width * i + k];
+      weight[4 * i + k] = part.weights.array[width * i + k];
+    }
+  }
   geometry.setAttribute("skinIndex", new THREE.Uint16BufferAttribute(index, 4));
   geometry.setAttribute("skinWeight", new THREE.Float32BufferAttribute(weight, 4));
   const mesh = new THREE.SkinnedMesh(geometry, material);
@@ -49,7 +66,8 @@ function build(data) {
   if (state.mesh) { scene.remove(state.mesh); scene.remove(state.lines); }
   state.others.forEach((other) => scene.remove(other));
   Object.values(state.dots).forEach((dot) => scene.remove(dot));
-  state.data = data;
+  state.data = unpack(data);
+  (data.others || []).forEach(unpack);
   const material = new THREE.MeshStandardMaterial({ color: 0xc8b8a8, roughness: 0.8, side: THREE.DoubleSide });
   const root = new THREE.Group();
   state.bones = data.joints.map(() => { const b = new THREE.Bone(); b.matrixAutoUpdate = false; root.add(b); return b; });
@@ -123,13 +141,13 @@ function list() {  // the checklist: placed (by the user or proposed) and missin
 
 function showWeights(joint) {  // the joint's weight of every vertex as colours
   const data = state.data, geometry = state.mesh.geometry;
-  if (joint === "" || !data.weights.length) { state.mesh.material.vertexColors = false; state.mesh.material.needsUpdate = true; return; }
-  const colours = new Float32Array(data.points.length * 3);
-  data.indices.forEach((row, i) => {
+  if (joint === "" || !data.weights.rows) { state.mesh.material.vertexColors = false; state.mesh.material.needsUpdate = true; return; }
+  const rows = data.points.rows, width = data.weights.width, colours = new Float32Array(rows * 3);
+  for (let i = 0; i < rows; i++) {
     let w = 0;
-    row.forEach((j, k) => { if (j === +joint) w += data.weights[i][k]; });
+    for (let k = 0; k < width; k++) if (data.indices.array[width * i + k] === +joint) w += data.weights.array[width * i + k];
     colours.set([0.2 + 0.8 * w, 0.25 + 0.5 * (1 - Math.abs(2 * w - 1)), 0.9 - 0.8 * w], 3 * i);
-  });
+  }
   geometry.setAttribute("color", new THREE.BufferAttribute(colours, 3));
   state.mesh.material.vertexColors = true;
   state.mesh.material.needsUpdate = true;

@@ -45,7 +45,7 @@ def test_a_foreign_usdskel_file_is_drawn_as_usdskel_skins_it(tmp_path):
         assert scene["parents"] == [-1, 0, 1] and len(scene["frames"]) == FRAMES
         others = {other["mesh"]: other for other in scene["others"]}
         assert set(others) == {"/Character/Leg", "/Character/KneePad", "/Character/Stand"} - {body}
-        for drawn in [scene] + [o for o in scene["others"] if o["indices"]]:
+        for drawn in [scene] + [o for o in scene["others"] if len(o["indices"])]:
             influences = 4 if drawn["mesh"].endswith("Leg") else 1  # the leg's heaviest 4 of 6
             assert np.array(drawn["indices"]).shape == (len(drawn["points"]), influences)
             for frame in range(FRAMES):
@@ -53,7 +53,7 @@ def test_a_foreign_usdskel_file_is_drawn_as_usdskel_skins_it(tmp_path):
                 got = _skinned_as_the_page_does({**scene, **drawn}, frame)
                 assert np.abs(got - expected).max() < 1e-3, (drawn["mesh"], frame)
         stand = others["/Character/Stand"]  # bound to nothing: where it stands
-        assert not stand["indices"] and np.allclose(np.array(stand["points"]).min(axis=0), [-15, -15, -3])
+        assert not len(stand["indices"]) and np.allclose(np.array(stand["points"]).min(axis=0), [-15, -15, -3])
 
 
 def test_the_body_is_the_largest_closed_mesh_wherever_it_stands_in_the_stage(tmp_path):

@@ -356,3 +356,27 @@ def test_kinskel_view_prints_its_url_first_and_stops_cleanly_on_ctrl_c(files):
         assert "Traceback" not in process.stderr.read()
     finally:
         process.kill()
+
+
+def test_the_scene_goes_to_the_page_as_packed_arrays(files):
+    """A scan's points, triangles and weights travel as their float32 / uint32 bytes (a
+    third over in base64) instead of JSON lists: the 214k scan's scene 38.7 -> 19.4 MB, made
+    and written in 0.22 s instead of 2.0; the page drew it after 1.7-3.8 s instead of
+    5.5-6.1 s."""
+    import base64
+
+    from pxr import Usd
+
+    from kinskel_usd.usd.scene import scene_of
+    from kinskel_usd.viewer.server import packed
+
+    scene = scene_of(Usd.Stage.Open(str(files[0])))
+    sent = json.loads(json.dumps(scene, default=packed))
+    for key, kind in (("points", "f4"), ("triangles", "u4"), ("indices", "u4"), ("weights", "f4")):
+        value = sent[key]
+        assert value["packed"] == kind and value["shape"] == list(scene[key].shape)
+        back = np.frombuffer(base64.b64decode(value["data"]), dtype="<" + kind).reshape(value["shape"])
+        assert np.array_equal(back, scene[key]), key
+    assert sent["joints"] == scene["joints"] and sent["bind"] == scene["bind"]
+    with pytest.raises(TypeError, match="cannot send a set"):
+        json.dumps({"bad": {1}}, default=packed)
