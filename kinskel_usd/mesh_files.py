@@ -77,7 +77,20 @@ def read_mesh_file(path):
     if suffix in TRIMESH_SUFFIXES:
         return _read_with_trimesh(path)
     raise BadInputError(f"{path}: unknown mesh format {suffix!r} (expected .obj, .off, "
-                        + ", ".join(MESH_SUFFIXES[2:]) + ")")
+                        + ", ".join(MESH_SUFFIXES[2:]) + ")" + export_hint(suffix))
+
+
+#: Formats kinskel does not read that their programs export as one it does.
+FOREIGN = {".fbx": "FBX", ".dae": "Collada", ".abc": "Alembic", ".blend": "a .blend file",
+           ".ma": "a Maya scene", ".mb": "a Maya scene", ".max": "a 3ds Max scene",
+           ".c4d": "a Cinema 4D scene", ".ztl": "a ZBrush tool"}
+
+
+def export_hint(suffix):
+    """``"; export FBX as glTF, OBJ or USD from its program"`` for a format in
+    :data:`FOREIGN`, else ``""``."""
+    foreign = FOREIGN.get(str(suffix).lower())
+    return f"; export {foreign} as glTF, OBJ or USD from its program" if foreign else ""
 
 
 def _obj_index(token, count, path, line):

@@ -16,7 +16,7 @@ from .schema import CONFIDENCE_ATTR, JOINT_ATTR, SOURCE_ATTR, is_marker
 
 def open_stage(path):
     """Open a USD file for reading, or raise BadInputError naming it."""
-    from ..mesh_files import MESH_SUFFIXES
+    from ..mesh_files import MESH_SUFFIXES, export_hint
 
     path = Path(path)
     if not path.is_file():
@@ -28,6 +28,9 @@ def open_stage(path):
     try:
         layer = Sdf.Layer.FindOrOpen(str(path))
     except Tf.ErrorException as error:
+        if "Cannot determine file format" in str(error):  # no reader for its suffix
+            raise BadInputError(f"{path}: not a USD file (kinskel reads .usda, .usdc, .usd and "
+                                f".usdz{export_hint(path.suffix)})") from None
         raise BadInputError(f"{path}: not a USD file ({_first_line(error)})") from None
     if layer is None:
         raise BadInputError(f"{path}: not a USD file")

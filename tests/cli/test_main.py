@@ -67,10 +67,14 @@ def test_import_then_rig_a_real_obj(tmp_path):
     (["rig", "{asset}", "-o", "out.usda", "--markers", "{one_marker}", "--propose", "never"],
      "needs at least 2"),
     (["rig", "{asset}", "-o", "out.usda", "--front", "sideways"], "an axis must be X, Y or Z"),
-    (["rig", "{not_usd}", "-o", "out.usda"], "not a USD file"),
+    (["rig", "{not_usd}", "-o", "out.usda"], "not a USD file (kinskel reads .usda, .usdc, .usd "
+     "and .usdz)"),
     (["rig", "{mesh_file}", "-o", "out.usda"], "a mesh file, not USD; make it a USD asset first: "
      "kinskel import body.obj -o body.usda"),
     (["import", "{not_usd}", "-o", "out.usda"], "unknown mesh format"),
+    (["rig", "{fbx}", "-o", "out.usda"], "(kinskel reads .usda, .usdc, .usd and .usdz; export "
+     "FBX as glTF, OBJ or USD from its program)"),
+    (["import", "{fbx}", "-o", "out.usda"], "; export FBX as glTF, OBJ or USD from its program"),
 ])
 def test_bad_input_is_one_line_and_exit_code_2(arguments, message, sample_asset, tmp_path,
                                                capsys, monkeypatch):
@@ -78,11 +82,12 @@ def test_bad_input_is_one_line_and_exit_code_2(arguments, message, sample_asset,
     (tmp_path / "bad.json").write_text("{not json")
     (tmp_path / "one.json").write_text(json.dumps({"Hips": [0, 1, 0]}))
     (tmp_path / "notes.txt").write_text("hello")
+    (tmp_path / "body.fbx").write_bytes(b"Kaydara FBX Binary  \x00")
     (tmp_path / "body.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
     asset = tmp_path / "asset.usda"
     shutil.copy(sample_asset, asset)
     values = {"asset": str(asset), "bad_json": "bad.json", "one_marker": "one.json",
-              "not_usd": "notes.txt", "mesh_file": "body.obj"}
+              "not_usd": "notes.txt", "mesh_file": "body.obj", "fbx": "body.fbx"}
     before = asset.read_bytes()
     code = main([a.format(**values) for a in arguments])
     err = capsys.readouterr().err.strip().splitlines()
