@@ -179,7 +179,7 @@ def _cross_section(point, direction, rays, reach, outward, *, widest=False):
 
 
 def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbours=16,
-                 names=None, trunk_depth=None, full_surface=None, from_front=None):
+                 names=None, trunk_depth=None, full_surface=None, from_front=None, worn=None):
     """Joint positions inside the body from markers on its surface.
 
     Parameters
@@ -208,6 +208,9 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
     from_front : (k,) bool ndarray, optional
         Markers known to be seen along the front-back line (proposals are marked so),
         whatever their surface's normal says.
+    worn : (k,) bool ndarray, optional
+        Markers clicked on a layer worn over the body (its clothes): their distance from the
+        body's surface is the layer's, not a misplaced click, and is not warned of.
 
     Returns
     -------
@@ -252,7 +255,7 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
             positions.append(point)  # where the joint is, not where the skin is
             methods.append("inside")
             continue
-        if off_surface > FAR_FROM_SURFACE * size:
+        if off_surface > FAR_FROM_SURFACE * size and not (worn is not None and worn[j]):
             warnings.warn(f"marker {name!r} is {off_surface / size:.3g} of the mesh's size away "
                           "from the surface; its joint may be misplaced", stacklevel=2)
         if length == 0:  # the line misses the body (open mesh, marker off the surface)

@@ -7,8 +7,9 @@ placement, the tree, skin weights) run on a proxy:
 - **Body shells**: every connected shell but the loose ones — a shell holding less than
   :data:`LOOSE_AREA` of the surface, or an open, flat one (a floor disc, a ground patch:
   thinner than :data:`FLAT` of its size). A character made of parts (a robot, a mannequin)
-  keeps every part; the loose shells take the weights of the body where they are nearest,
-  like clothes.
+  keeps every part. Shells worn over the body (clothes, a hair cap:
+  :mod:`~kinskel_usd.geometry.layers`) are left out too. Both take the weights of the body
+  where they are nearest.
 - **Simplified**: a body of more than :data:`PROXY_FROM` vertices is decimated to about
   :data:`PROXY_VERTICES` by quadric edge collapse (``fast_simplification``, Garland and
   Heckbert's error metric), enough for a body's joints and weights at any scan size; the
@@ -21,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .layers import layer_shells
 from .surface import distinct_triangles, edge_uses, mesh_parts, triangle_areas, used_vertices
 
 #: Bodies with more vertices than this are computed on a proxy of PROXY_VERTICES.
@@ -53,6 +55,15 @@ class BodyProxy:
     repeated_triangles : int
         Triangles left out for repeating another on the same corners (see
         :func:`~kinskel_usd.geometry.surface.distinct_triangles`).
+    layers : int
+    layer_area : float
+        Shells worn over the body (clothes, hair: :mod:`~kinskel_usd.geometry.layers`), left
+        out as the loose ones are, and their share of the surface's area.
+    full_body : (b, 3) int64 ndarray or None
+        The input's triangles of the body shells, where some shells were left out (the
+        surface the viewing lines end on); None: all of them.
+    worn : (w, 3) int64 ndarray or None
+        The input's triangles of the layers (markers clicked on clothes lie on them).
     """
 
     vertices: np.ndarray
@@ -63,6 +74,10 @@ class BodyProxy:
     holes: int = 0
     non_manifold_edges: int = 0
     repeated_triangles: int = 0
+    layers: int = 0
+    layer_area: float = 0.0
+    full_body: np.ndarray | None = None
+    worn: np.ndarray | None = None
 
 
 def body_proxy(vertices, triangles, *, proxy_from=PROXY_FROM, proxy_vertices=PROXY_VERTICES,
@@ -93,15 +108,17 @@ def body_proxy(vertices, triangles, *, proxy_from=PROXY_FROM, proxy_vertices=PRO
         triangles, repeated = distinct_triangles(triangles)
         if repeated:
             edges, uses = edge_uses(triangles)
-    keep, loose, loose_area = _body_triangles(vertices, triangles, edges, uses)
-    body = triangles[keep] if loose else triangles  # keep is all True without loose shells
-    if loose:
+    keep, worn, loose, loose_area, layers, layer_area = _body_triangles(vertices, triangles,
+                                                                         edges, uses)
+    body = triangles[keep] if loose or layers else triangles  # keep is all True without either
+    if loose or layers:
         edges, uses = edge_uses(body)
     holes = _boundary_loops(edges[uses == 1])
     non_manifold = int((uses > 2).sum())
+    worn = None if worn is None else triangles[worn]
     del edges, uses, keep  # not held through the simplification, whose own peak is the run's
     used = used_vertices(body, len(vertices))
-    carried = loose > 0
+    carried = loose + layers > 0
     if len(used) > proxy_from:
         if progress:
             progress(1, 2, f"simplifying {len(used):,} vertices to {proxy_vertices:,}")
@@ -116,15 +133,16 @@ def body_proxy(vertices, triangles, *, proxy_from=PROXY_FROM, proxy_vertices=PRO
     if progress:
         progress(2, 2, f"proxy of {len(points):,} vertices")
     return BodyProxy(points, faces, bool(carried), loose, loose_area, holes, non_manifold,
-                     repeated)
+                     repeated, layers, layer_area, body if loose or layers else None, worn)
 
 
 def _body_triangles(vertices, triangles, edges, uses):
-    """``(keep, loose shells, loose area share)``: the triangles of the body shells."""
+    """``(keep, worn, loose shells, their area share, layers, their area share)``: the
+    triangles of the body shells, and those of the layers (None without any)."""
     part = mesh_parts(vertices, triangles, edges)[triangles[:, 0]]
     shells = np.unique(part)
     if len(shells) == 1:
-        return np.ones(len(triangles), dtype=bool), 0, 0.0
+        return np.ones(len(triangles), dtype=bool), None, 0, 0.0, 0, 0.0
     areas = triangle_areas(vertices, triangles)
     total = float(areas.sum()) or 1.0
     share = np.bincount(part, weights=areas) / total
@@ -143,9 +161,11 @@ def _body_triangles(vertices, triangles, edges, uses):
         if extents[-1] < FLAT * extents[0]:
             loose.append(shell)
     if len(loose) == len(shells):  # nothing but loose bits: keep them all as the body
-        return np.ones(len(triangles), dtype=bool), 0, 0.0
-    keep = ~np.isin(part, loose)
-    return keep, len(loose), float(share[loose].sum())
+        return np.ones(len(triangles), dtype=bool), None, 0, 0.0, 0, 0.0
+    layers = layer_shells(vertices, triangles, part, [s for s in shells if s not in loose])
+    worn = np.isin(part, layers) if layers else None
+    keep = ~np.isin(part, loose + layers)
+    return keep, worn, len(loose), float(share[loose].sum()), len(layers), float(share[layers].sum())
 
 
 def _boundary_loops(edges):

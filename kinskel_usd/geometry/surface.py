@@ -44,10 +44,14 @@ class Surface:
         ``triangles`` are turned to face outwards, as the rays through the body expect; the
         input's own triangles (the full surface of a proxy) are to be turned too.
     full_triangles : (T, 3) int64 ndarray or None
-        A proxy's full surface wound as its ``triangles`` are, where some of the input's
-        triangles were wound against their neighbours
+        A proxy's full surface: the input's triangles of the body shells alone where some
+        shells were left out (loose bits, clothes), wound as ``triangles`` are where some
+        were wound against their neighbours
         (:func:`~kinskel_usd.geometry.winding.consistent_winding`); None: the input's own,
         turned with ``turned``.
+    worn_triangles : (w, 3) int64 ndarray or None
+        The input's triangles of shells worn over the body (clothes: see
+        :mod:`~kinskel_usd.geometry.layers`), left out of a proxy; None without any.
     """
 
     vertices: np.ndarray
@@ -59,6 +63,7 @@ class Surface:
     carried: bool = False
     turned: bool = False
     full_triangles: np.ndarray | None = None
+    worn_triangles: np.ndarray | None = None
 
     def to_input_units(self, positions):
         """Map normalised positions ``(..., 3)`` back to the input's units."""

@@ -1,5 +1,5 @@
 """The ``proxy`` stage: the surface the rig is computed on, the body's own shells (loose ones
-left out) simplified when big, its defects said and mended where the rig would misread
+and clothes left out) simplified when big, its defects said and mended where the rig would misread
 them: triangles repeated on the same corners (a double-sided export), triangles wound
 against their neighbours, a body wound inwards. The mesh itself is never changed."""
 from __future__ import annotations
@@ -15,12 +15,17 @@ from ..geometry.winding import consistent_winding
 
 
 def proxy(surface, *, options, progress=None):
-    """The surface the rig is computed on: the body shells (loose ones left out), simplified
-    when the body has many vertices (see :mod:`kinskel_usd.geometry.proxy`)."""
+    """The surface the rig is computed on: the body shells (loose ones and layers worn over
+    the body left out), simplified when the body has many vertices (see
+    :mod:`kinskel_usd.geometry.proxy`)."""
     body = body_proxy(surface.vertices, surface.triangles, progress=progress)
     if body.loose_shells:
         warnings.warn(f"{body.loose_shells} loose shell(s) ({body.loose_area:.1%} of the surface: "
                       "bits, a floor, a flat patch) follow the nearest body part")
+    if body.layers:
+        warnings.warn(f"{body.layers} shell(s) lie over the body ({body.layer_area:.1%} of the "
+                      "surface: clothes, hair?); the body is taken without them, and they "
+                      "take the weights of the body beneath")
     if body.holes:
         warnings.warn(f"the body's surface has {body.holes} hole(s); the rig goes on")
     if body.non_manifold_edges:
@@ -33,7 +38,10 @@ def proxy(surface, *, options, progress=None):
     # decimation keeps the winding), and on the full surface only where the proxy has any
     triangles, flipped = consistent_winding(body.triangles)
     # a proxy's full surface (its own triangles) is mended the same way, where it needs it
-    full = distinct_triangles(surface.triangles)[0] if body.carried and body.repeated_triangles else None
+    # (the body shells alone, where some were left out: those already taken once each)
+    full = body.full_body
+    if full is None and body.carried and body.repeated_triangles:
+        full = distinct_triangles(surface.triangles)[0]
     if flipped.any():
         warnings.warn(f"{flipped.mean():.1%} of the body's triangles are wound against their "
                       "neighbours (a part mirrored without its faces turned?); rigged as if "
@@ -54,4 +62,4 @@ def proxy(surface, *, options, progress=None):
         return replace(surface, triangles=triangles, turned=bool(turned)) if changed else surface
     return replace(surface, vertices=body.vertices, triangles=triangles,
                    point_vertex=np.zeros(0, dtype=np.int64), carried=True, turned=bool(turned),
-                   full_triangles=full)
+                   full_triangles=full, worn_triangles=body.worn)

@@ -45,6 +45,7 @@ from .. import naming
 from ..errors import ImplausibleRigError
 from ..forked import fork_is_safe, usable_cores
 from ..geometry.bone_heat import bone_heat_weights, heat_surface, skeleton_bones
+from ..geometry.closest import closest_points
 from ..geometry.contraction import contract as contract_surface
 from ..geometry.correspondence import TRUNK_DEPTHS, place_joints
 from ..geometry.frames import joint_frames
@@ -69,6 +70,8 @@ from .tree_checks import check_near_its_parent, check_sides, check_standing
 #: Input points this near the proxy's surface (normalised units: 0.1 % of the diagonal, more
 #: than simplification moves the surface) take the first proxy point found that near.
 ON_THE_PROXY = 1e-3
+#: A marker this near a layer worn over the body (normalised units) was clicked on it.
+ON_A_LAYER = 2e-3
 #: Unnamed markers from this many on are taken for a humanoid's (trunk and four limbs).
 MIN_INFERRED = 9
 
@@ -133,7 +136,17 @@ def place(full, surface, contracted, markers, roles, up, *, options):
                         up=np.asarray(up, dtype=np.float64), neighbours=options.neighbours,
                         names=markers.names, trunk_depth=TRUNK_DEPTHS[options.spine],
                         full_surface=(full.vertices, wound) if surface.carried else None,
-                        from_front=np.array([source == AUTO for source in markers.sources]))
+                        from_front=np.array([source == AUTO for source in markers.sources]),
+                        worn=_on_layers(full, surface, markers.positions))
+
+
+def _on_layers(full, surface, positions):
+    """Which markers lie on a layer worn over the body (clicked on its clothes), or None."""
+    if surface.worn_triangles is None:
+        return None
+    distance = closest_points(full.vertices, surface.worn_triangles,
+                              surface.to_normalised(positions))[2]
+    return distance <= ON_A_LAYER
 
 
 def tree(mesh, surface, contracted, placement, markers, roles, *, options):

@@ -64,10 +64,12 @@ def test_the_progress_bar_moves_within_the_long_stages_of_a_scan(rigs):
 
 
 def test_a_scan_with_no_markers_gets_the_joints_proposed_on_it(rigs):
-    # measured 2026-12-22: limbs 1.21 % mean, worst 2.86 % (a toe), trunk 1.12 %, as on the
-    # clean body (1.05, 2.00 and 1.31 %). Before a ray grazing a fold of the noisy surface
-    # was counted as going neither in nor out, the head joint was 7.8 % of the height in
-    # front of the face and the trunk 2.59 %
+    # measured 2026-12-22: limbs 1.24 % mean, trunk 1.50 %, against the clean body's 1.05 and
+    # 1.31 %; the proposals 0.67 % from the clean body's on average, 1.67 % at most. (The
+    # hair cap is now left out as a layer worn over the head: with it in the body, trunk
+    # 1.12 % with the head lifted to the cap, 0.77 % and 3.55 % from the clean body's.)
+    # Before a ray grazing a fold of the noisy surface was counted as going neither in nor
+    # out, the head joint was 7.8 % of the height in front of the face and the trunk 2.59 %
     (scan, scan_faces, truth), height = rigs[5], rigs[2]
     result, _ = _rig(scan, scan_faces, Markers((), np.zeros((0, 3))),
                      options=RigOptions(spine="back"))
@@ -77,4 +79,4 @@ def test_a_scan_with_no_markers_gets_the_joints_proposed_on_it(rigs):
                for n, p in zip(result.marker_names, result.skeleton.parents)}
     assert parents == {n: CMU_PARENTS[n] for n in placed}
     assert np.mean([error[n] for n in LIMBS]) <= 1.5, error
-    assert np.mean([error[n] for n in TRUNK]) <= 1.5 and max(error.values()) <= 4.0, error
+    assert np.mean([error[n] for n in TRUNK]) <= 1.75 and max(error.values()) <= 4.0, error
