@@ -52,3 +52,18 @@ def merged(points, triangles, layers):
         all_triangles.append(t + start)
         start += len(p)
     return np.vstack(all_points), np.vstack(all_triangles)
+
+
+def thickened(inner, outer):
+    """One closed garment from two sheets of the same triangles: ``outer`` as it is,
+    ``inner`` turned to face the body, their rims joined (a garment given a thickness, as
+    a game character's often is)."""
+    count, triangles = len(outer[0]), outer[1]
+    directed = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
+    key = np.minimum(directed[:, 0], directed[:, 1]) * count + np.maximum(directed[:, 0],
+                                                                           directed[:, 1])
+    keys, uses = np.unique(key, return_counts=True)
+    u, v = directed[np.isin(key, keys[uses == 1])].T
+    rims = [np.column_stack([v, u, u + count]), np.column_stack([v, u + count, v + count])]
+    return (np.vstack([outer[0], inner[0]]),
+            np.vstack([triangles, inner[1][:, ::-1] + count] + rims))

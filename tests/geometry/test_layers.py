@@ -96,3 +96,15 @@ def test_clothes_on_a_real_body_are_layers_and_the_body_is_not():
 
     points, triangles, layers, _, _ = dressed(offsets=(0.003, 0.025))
     assert _judged([(points, triangles)] + layers) == [1, 2]
+
+
+def test_a_garment_given_a_thickness_is_a_layer():
+    """Its inner side faces the body: parallel to the skin, the other way round."""
+    from clothes_fixture import dressed, thickened
+
+    from kinskel_usd.geometry.surface import is_closed
+
+    points, triangles, (inner, outer), _, _ = dressed(offsets=(0.006, 0.015))
+    garment = thickened(inner, outer)
+    assert is_closed(garment[1])
+    assert _judged([(points, triangles), garment]) == [1]

@@ -8,7 +8,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 import kinskel_usd
-from clothes_fixture import dressed, merged
+from clothes_fixture import dressed, merged, thickened
 from kinskel_usd.model import Markers, PolygonMesh
 from kinskel_usd.options import RigOptions
 from kinskel_usd.pipeline.rig import rig_mesh
@@ -70,6 +70,20 @@ def test_the_body_keeps_its_weights_and_the_clothes_take_the_skins_beneath(rigs)
     beneath = cKDTree(points).query(worn[len(points):])[1]  # the skin each was lifted from
     cloth = 0.5 * np.abs(dressed_weights[len(points):] - skin[beneath]).sum(axis=1)
     assert cloth.mean() <= 0.02 and np.percentile(cloth, 95) <= 0.08, cloth.mean()
+
+
+def test_a_garment_with_a_thickness_rigs_as_the_bare_body(rigs):
+    """A closed garment (an inner and an outer side, 0.6 and 1.5 % of the height off the
+    skin, joined at their rims): measured 0.00 % apart."""
+    (bare, _), *_ = rigs
+    points, triangles, (inner, outer), truth, front = dressed(offsets=(0.006, 0.015))
+    worn, worn_triangles = merged(points, triangles, [thickened(inner, outer)])
+    clothed, caught = _rig(worn, worn_triangles, clicked_markers(worn, worn_triangles, truth,
+                                                                  front))
+    height = np.ptp(points[:, 1])
+    apart = np.linalg.norm(clothed.skeleton.positions - bare.skeleton.positions, axis=1) / height
+    assert clothed.skeleton.names == bare.skeleton.names and apart.max() <= 0.001, apart
+    assert any("lie over the body" in w for w in caught), caught
 
 
 def test_markers_proposed_on_the_clothed_body_are_the_bare_bodys(rigs):
