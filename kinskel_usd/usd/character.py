@@ -42,12 +42,29 @@ def _character(stage, body):
 
 
 def character_meshes(stage, body):
-    """``(others, skipped)``: the meshes bound with ``body`` and those left unbound (warned)."""
+    """``(others, skipped)``: the meshes bound with ``body`` and those left unbound (warned:
+    outside the SkelRoot, or inside an instance under it, whose meshes are read-only)."""
     root, others, skipped = _character(stage, body)
-    if skipped:
-        warnings.warn(f"{len(skipped)} mesh(es) not under the SkelRoot <{root}> "
-                      f"of the body left unbound: {_some(skipped)}")
+    inside = [p for p in skipped if p.GetPath().HasPrefix(root)]
+    outside = [p for p in skipped if not p.GetPath().HasPrefix(root)]
+    if outside:
+        warnings.warn(f"{len(outside)} mesh(es) not under the SkelRoot <{root}> "
+                      f"of the body left unbound: {_some(outside)}")
+    if inside:
+        instances = sorted({str(_instance_of(p).GetPath()) for p in inside})
+        warnings.warn(f"{len(inside)} mesh(es) inside instances under the SkelRoot <{root}> "
+                      f"left unbound (an instance's meshes cannot be bound; make "
+                      f"{', '.join(f'<{i}>' for i in instances[:3])}"
+                      f"{' …' if len(instances) > 3 else ''} not instanceable to have them "
+                      f"follow the skeleton): {_some(inside)}")
     return others, skipped
+
+
+def _instance_of(prim):
+    """The instance prim an instance proxy lies under."""
+    while prim and not prim.IsInstance():
+        prim = prim.GetParent()
+    return prim
 
 
 def _some(prims, shown=3):

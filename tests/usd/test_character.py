@@ -4,7 +4,7 @@ import warnings
 import numpy as np
 import pytest
 import trimesh
-from pxr import Gf, Usd, UsdGeom, UsdSkel, Vt
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel, Vt
 
 import kinskel_usd
 from kinskel_usd.mesh_files import MeshPart
@@ -357,3 +357,26 @@ def test_a_head_exported_as_a_mesh_of_its_own_is_rigged_with_the_body():
         whole, split = rigs
         assert split.report["body_parts"] == ["/Char/Body", "/Char/Head"]
         assert np.abs(split.skeleton.positions - whole.skeleton.positions).max() < 1e-6
+
+
+def test_meshes_inside_instances_under_the_skelroot_are_said_to_be_instanced():
+    """Eyes referenced as instanceable prims under the character: their meshes are
+    read-only instance proxies, left unbound; the warning names the instances to
+    uninstance (it used to say they were not under the SkelRoot)."""
+    body, markers, truth = sample_humanoid()
+    stage = Usd.Stage.CreateInMemory()
+    build_asset(stage, "Char", [MeshPart("Body", body)], markers, up_axis="Y", meters_per_unit=1)
+    define_mesh(stage, "/Eye/Ball", _part("Ball", trimesh.creation.icosphere(2, radius=0.012)))
+    stage.GetPrimAtPath("/Eye").SetSpecifier(Sdf.SpecifierClass)
+    for name, side in (("EyeL", 1), ("EyeR", -1)):
+        eye = UsdGeom.Xform.Define(stage, f"/Char/{name}")
+        eye.GetPrim().GetReferences().AddInternalReference("/Eye")
+        eye.GetPrim().SetInstanceable(True)
+        eye.AddTranslateOp().Set(Gf.Vec3d(*(truth["Head"] + [side * 0.03, 0.06, 0.07])))
+    with pytest.warns(UserWarning) as caught:
+        result = kinskel_usd.rig(stage)
+    said = [str(w.message) for w in caught]
+    assert result.report["unbound_meshes"] == ["/Char/EyeL/Ball", "/Char/EyeR/Ball"]
+    assert any("2 mesh(es) inside instances under the SkelRoot </Char> left unbound" in m
+               and "make </Char/EyeL>, </Char/EyeR> not instanceable" in m for m in said), said
+    assert not any("not under the SkelRoot" in m for m in said), said
