@@ -5,8 +5,9 @@ cap, and far more vertices than the body's shape needs. The rig's stages (contra
 placement, the tree, skin weights) run on a proxy:
 
 - **Body shells**: every connected shell but the loose ones — a shell holding less than
-  :data:`LOOSE_AREA` of the surface, or an open, flat one (a floor disc, a ground patch:
-  thinner than :data:`FLAT` of its size). A character made of parts (a robot, a mannequin)
+  :data:`LOOSE_AREA` of the surface, an open, flat one (a floor disc, a ground patch:
+  thinner than :data:`FLAT` of its size), or a base the body stands on (a plinth under a
+  sculpt: below the rest and under their middle, see :data:`BASE_TOP`). A character made of parts (a robot, a mannequin)
   keeps every part. Shells worn over the body (clothes, a hair cap:
   :mod:`~kinskel_usd.geometry.layers`) are left out too. Both take the weights of the body
   where they are nearest.
@@ -32,6 +33,9 @@ PROXY_VERTICES = 16_000
 LOOSE_AREA = 0.002
 #: An open shell thinner than this share of its largest extent is flat (a floor, a plane).
 FLAT = 0.03
+#: A shell whose top lies this near the other shells' lowest point (share of their height)
+#: or below it, under their middle, is a base they stand on (a plinth, a turntable).
+BASE_TOP = 0.02
 
 
 @dataclass(frozen=True)
@@ -80,14 +84,16 @@ class BodyProxy:
     worn: np.ndarray | None = None
 
 
-def body_proxy(vertices, triangles, *, proxy_from=PROXY_FROM, proxy_vertices=PROXY_VERTICES,
-               progress=None):
+def body_proxy(vertices, triangles, *, up=None, proxy_from=PROXY_FROM,
+               proxy_vertices=PROXY_VERTICES, progress=None):
     """The body shells of a surface, simplified when there are many vertices.
 
     Parameters
     ----------
     vertices : (v, 3) float64 ndarray
     triangles : (t, 3) int64 ndarray
+    up : (3,) float64 ndarray, optional
+        The up direction: a base the body stands on (a plinth) is told by it.
     proxy_from, proxy_vertices : int
         Bodies with more than ``proxy_from`` vertices are simplified to about
         ``proxy_vertices``.
@@ -109,7 +115,7 @@ def body_proxy(vertices, triangles, *, proxy_from=PROXY_FROM, proxy_vertices=PRO
         if repeated:
             edges, uses = edge_uses(triangles)
     keep, worn, loose, loose_area, layers, layer_area = _body_triangles(vertices, triangles,
-                                                                         edges, uses)
+                                                                         edges, uses, up)
     body = triangles[keep] if loose or layers else triangles  # keep is all True without either
     if loose or layers:
         edges, uses = edge_uses(body)
@@ -136,7 +142,7 @@ def body_proxy(vertices, triangles, *, proxy_from=PROXY_FROM, proxy_vertices=PRO
                      repeated, layers, layer_area, body if loose or layers else None, worn)
 
 
-def _body_triangles(vertices, triangles, edges, uses):
+def _body_triangles(vertices, triangles, edges, uses, up=None):
     """``(keep, worn, loose shells, their area share, layers, their area share)``: the
     triangles of the body shells, and those of the layers (None without any)."""
     part = mesh_parts(vertices, triangles, edges)[triangles[:, 0]]
@@ -160,12 +166,39 @@ def _body_triangles(vertices, triangles, edges, uses):
         extents = np.linalg.svd(points, full_matrices=False, compute_uv=False) / np.sqrt(len(points))
         if extents[-1] < FLAT * extents[0]:
             loose.append(shell)
+    if up is not None:
+        loose += _bases(vertices, triangles, part, [s for s in shells if s not in loose], up)
     if len(loose) == len(shells):  # nothing but loose bits: keep them all as the body
         return np.ones(len(triangles), dtype=bool), None, 0, 0.0, 0, 0.0
     layers = layer_shells(vertices, triangles, part, [s for s in shells if s not in loose])
     worn = np.isin(part, layers) if layers else None
     keep = ~np.isin(part, loose + layers)
     return keep, worn, len(loose), float(share[loose].sum()), len(layers), float(share[layers].sum())
+
+
+def _bases(vertices, triangles, part, shells, up):
+    """The shells the others stand on: wholly below them (their top within
+    :data:`BASE_TOP` of the others' lowest point) and under the middle of them, as a plinth
+    or a turntable is. A robot's or a mannequin's separate foot is under one side only."""
+    if len(shells) < 2:
+        return []
+    up = np.asarray(up, dtype=np.float64) / np.linalg.norm(up)
+    across = np.linalg.svd(up[None])[2][1:]  # two directions across up
+    boxes = {}
+    for shell in shells:
+        points = vertices[np.unique(triangles[part == shell])]
+        height, flat = points @ up, points @ across.T
+        boxes[shell] = (height.min(), height.max(), flat.min(axis=0), flat.max(axis=0))
+    bases = []
+    for shell in shells:
+        rest = [boxes[other] for other in shells if other != shell]
+        bottom, top = min(b[0] for b in rest), max(b[1] for b in rest)
+        middle = 0.5 * (np.min([b[2] for b in rest], axis=0) + np.max([b[3] for b in rest], axis=0))
+        low, high, flat_low, flat_high = boxes[shell]
+        if (high <= bottom + BASE_TOP * (top - bottom)
+                and (flat_low <= middle).all() and (middle <= flat_high).all()):
+            bases.append(shell)
+    return bases if len(bases) < len(shells) else []
 
 
 def _boundary_loops(edges):

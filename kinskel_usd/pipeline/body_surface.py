@@ -14,14 +14,14 @@ from ..geometry.surface import distinct_triangles, enclosed_volume
 from ..geometry.winding import consistent_winding
 
 
-def proxy(surface, *, options, progress=None):
+def proxy(surface, up, *, options, progress=None):
     """The surface the rig is computed on: the body shells (loose ones and layers worn over
     the body left out), simplified when the body has many vertices (see
     :mod:`kinskel_usd.geometry.proxy`)."""
-    body = body_proxy(surface.vertices, surface.triangles, progress=progress)
+    body = body_proxy(surface.vertices, surface.triangles, up=up, progress=progress)
     if body.loose_shells:
         warnings.warn(f"{body.loose_shells} loose shell(s) ({body.loose_area:.1%} of the surface: "
-                      "bits, a floor, a flat patch) follow the nearest body part")
+                      "bits, a floor or a base, a flat patch) follow the nearest body part")
     if body.layers:
         warnings.warn(f"{body.layers} shell(s) lie over the body ({body.layer_area:.1%} of the "
                       "surface: clothes, hair?); the body is taken without them, and they "

@@ -1,7 +1,7 @@
 """The rig as stages: mesh + markers -> skeleton + skin weights.
 
     intake    mesh                                   -> Surface (triangles, welded, unit size)
-    proxy     surface                                -> Surface the rig is computed on: the body
+    proxy     surface, up                            -> Surface the rig is computed on: the body
                                                         shells, simplified when big, its
                                                         defects mended (pipeline/body_surface.py)
     markers   mesh, proxy, given markers, up         -> Markers (the given ones, and proposals
@@ -295,7 +295,7 @@ def skeleton(mesh, markers, surface, skin_surface, placement, joints, joint_fram
 #: The rig's stages, in order (see the module docstring).
 RIG_STAGES = (
     Stage("intake", intake, ("mesh",)),
-    Stage("proxy", proxy, ("intake",), reports_progress=True),
+    Stage("proxy", proxy, ("intake", "up"), reports_progress=True),
     Stage("markers", complete_markers, ("mesh", "proxy", "given", "up"),
           option_fields=("propose", "front"), concurrent=True),
     Stage("roles", marker_roles, ("markers",), concurrent=True),
