@@ -86,11 +86,11 @@ class Body:
 
 def read_body(stage, *, markers=None, mesh=None, options=None, up=None):
     """The :class:`Body` of a stage to rig (see :func:`rig` for the arguments)."""
-    from .usd.character import body_mesh
-    from .usd.read import read_markers, stage_name, up_vector
+    from .usd.character import body_mesh, character_markers
+    from .usd.read import stage_name, up_vector
 
     name = stage_name(stage)
-    found = _markers(markers) if markers is not None else read_markers(stage)
+    found = _markers(markers) if markers is not None else character_markers(stage, mesh)
     prim, choice, parts, polygons = body_mesh(stage, mesh, found.positions)
     if (options or RigOptions()).propose == "never" and len(found) < MIN_MARKERS:
         raise BadInputError(f"{name}: {len(found)} joint marker(s) found; a skeleton needs "

@@ -18,18 +18,19 @@ def preview_file(input_path, output_path, *, mesh=None, frames=None, gif=False,
     from .geometry.correspondence import body_axes
     from .geometry.surface import prepare_surface, triangulate
     from .usd.query import posed_frames
-    from .usd.read import (choose_mesh, open_stage, read_markers, read_mesh, skeleton_or_markers,
-                           up_vector)
+    from .usd.character import character_markers
+    from .usd.write import skel_root_path
+    from .usd.read import choose_mesh, open_stage, read_mesh, skeleton_or_markers, up_vector
 
     output_path = Path(output_path)
     if not output_path.parent.resolve().is_dir():
         raise BadInputError(f"{output_path}: folder {output_path.parent} does not exist")
     stage = open_stage(input_path)
-    prim, _ = choose_mesh(stage, mesh, read_markers(stage).positions)
+    prim, _ = choose_mesh(stage, mesh, character_markers(stage, mesh).positions)
     polygons, _ = read_mesh(prim)
     triangles, _ = triangulate(polygons.face_counts, polygons.face_indices)
     up = up_vector(stage)
-    names, parents, positions, skeleton = skeleton_or_markers(stage)
+    names, parents, positions, skeleton = skeleton_or_markers(stage, skel_root_path(prim))
     from .naming import joint_roles
 
     front = body_axes(polygons.points, up, joint_roles(names), positions if len(names) else None).front

@@ -116,8 +116,8 @@ def _inputs(stage_or_mesh, markers, mesh, up):
         given = _given(markers) if markers is not None else Markers((), np.zeros((0, 3)))
         return (stage_or_mesh, given, np.asarray(up if up is not None else (0.0, 1.0, 0.0), float),
                 None, None)
-    from .usd.character import body_mesh
-    from .usd.read import read_markers, up_vector
+    from .usd.character import body_mesh, character_markers
+    from .usd.read import up_vector
 
     stage = stage_or_mesh
     if isinstance(stage_or_mesh, (str, Path)):
@@ -126,7 +126,7 @@ def _inputs(stage_or_mesh, markers, mesh, up):
         stage = open_stage(stage_or_mesh)
     if not hasattr(stage, "GetPseudoRoot"):
         raise TypeError("propose_markers takes a Usd.Stage, a PolygonMesh or a USD file path")
-    given = _given(markers) if markers is not None else read_markers(stage)
+    given = _given(markers) if markers is not None else character_markers(stage, mesh)
     prim, _, _, polygons = body_mesh(stage, mesh, given.positions)
     return polygons, given, np.asarray(up_vector(stage) if up is None else up, float), stage, prim
 

@@ -12,7 +12,7 @@ import numpy as np
 from pxr import UsdGeom
 
 from .query import sampled_at
-from .read import ONLY_MESH, choose_mesh, meshes, read_mesh, renders
+from .read import ONLY_MESH, choose_mesh, meshes, read_markers, read_mesh, renders
 from .write import skel_root_path, write_rig
 
 
@@ -96,6 +96,16 @@ def body_parts(stage, body):
     tolerance = SEAM_TOLERANCE * float(np.linalg.norm(np.ptp(points, axis=0)))
     return parts[:1] + [part for part, t in zip(parts[1:], triangles[1:])
                         if continues(rim, part[1].points, t, tolerance)]
+
+
+def character_markers(stage, mesh=None, *, said=True):
+    """The markers of the character to rig: every marker on the stage, or with its body
+    named (``mesh``), only those under the root it is rigged under (its SkelRoot), so that a
+    scene's other characters' markers are not taken for its own."""
+    if not mesh:
+        return read_markers(stage, said=said)
+    prim, _ = choose_mesh(stage, mesh)
+    return read_markers(stage, said=said, under=skel_root_path(prim))
 
 
 def body_mesh(stage, mesh=None, markers=None):
@@ -193,13 +203,12 @@ def record_markers(stage, body, markers):
     source and confidence) made under the character's SkelRoot (or where it will be)."""
     from ..model import Markers
     from .asset import define_markers, move_markers
-    from .read import read_markers
 
-    present = read_markers(stage, said=False)  # said when the rig read them
+    root = skel_root_path(body)  # with the character, not at a scene's default prim
+    present = read_markers(stage, said=False, under=root)  # said when the rig read them
     at = dict(zip(present.names, present.positions))
     moved = {n: p for n, p in zip(markers.names, markers.positions)
              if n in at and not np.allclose(at[n], p, rtol=0, atol=1e-9 * max(1.0, np.abs(p).max()))}
-    root = skel_root_path(body)  # with the character, not at a scene's default prim
     if moved:
         move_markers(stage, moved, root)
     new = [j for j, name in enumerate(markers.names) if name not in at]

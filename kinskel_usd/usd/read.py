@@ -209,18 +209,21 @@ def read_mesh(prim):
     return polygons, matrix
 
 
-def read_markers(stage, *, said=True):
-    """Joint markers on the stage, at their prims' world-space translations (where their
-    transforms have time samples only, at the first: :func:`.query.transform_sampled_at`;
-    warned when they have several, unless not ``said``).
+def read_markers(stage, *, said=True, under=None):
+    """Joint markers on the stage (or only those under the prim path ``under``: one
+    character's in a scene of several), at their prims' world-space translations (where
+    their transforms have time samples only, at the first:
+    :func:`.query.transform_sampled_at`; warned when they have several, unless not
+    ``said``).
 
     A marker is a prim with ``KinskelJointMarkerAPI`` applied (or a ``kinskel:joint`` value
     authored, for files read without the plugin); its joint name is that value, or the
     prim's name when the value is empty.
     """
     names, positions, sources, confidences, where = [], [], [], [], {}
+    under = None if under is None else Sdf.Path(str(under))
     for prim in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies()):
-        if not is_marker(prim):
+        if not is_marker(prim) or (under is not None and not prim.GetPath().HasPrefix(under)):
             continue
         attr = prim.GetAttribute(JOINT_ATTR)
         name = (attr.Get() if attr else None) or prim.GetName()
@@ -232,7 +235,10 @@ def read_markers(stage, *, said=True):
         sources.append(source)
         confidences.append(float(confidence))
         if name in where:
-            raise BadInputError(f"markers <{where[name]}> and <{prim.GetPath()}> both mark joint {name!r}")
+            several = where[name].GetParentPath() != prim.GetPath().GetParentPath()
+            raise BadInputError(f"markers <{where[name]}> and <{prim.GetPath()}> both mark joint "
+                                f"{name!r}" + ("; the markers of several characters? name the "
+                                               "body to rig with --mesh" if several else ""))
         where[name] = prim.GetPath()
         names.append(name)
         if prim.IsA(UsdGeom.Xformable):
@@ -291,14 +297,19 @@ def read_skeleton(prim):
     return Skeleton(names, parents, np.array([matrix_from_usd(m) for m in binds]))
 
 
-def skeleton_or_markers(stage):
-    """``(names, parents, positions, skeleton prim or None)``: the first Skeleton's joints at
-    bind time, or else the stage's markers (with no parents)."""
+def skeleton_or_markers(stage, under=None):
+    """``(names, parents, world positions, skeleton prim or None)``: the first Skeleton's
+    joints at bind time, or else the stage's markers (with no parents); with ``under`` (a
+    prim path), only those under it (one character's of a scene)."""
     from pxr import UsdSkel
 
-    skeletons = [p for p in stage.Traverse() if p.IsA(UsdSkel.Skeleton)]
+    under = Sdf.Path("/") if under is None else Sdf.Path(str(under))
+    skeletons = [p for p in stage.Traverse()
+                 if p.IsA(UsdSkel.Skeleton) and p.GetPath().HasPrefix(under)]
     if skeletons:
-        rig = read_skeleton(skeletons[0])
-        return list(rig.names), rig.parents, rig.positions, skeletons[0]
-    found = read_markers(stage)
+        rig = read_skeleton(skeletons[0])  # its bind transforms are in its own space
+        to_world = world_matrix(skeletons[0])
+        positions = rig.positions @ to_world[:3, :3].T + to_world[:3, 3]
+        return list(rig.names), rig.parents, positions, skeletons[0]
+    found = read_markers(stage, under=under)
     return list(found.names), -np.ones(len(found), dtype=np.int64), found.positions, None

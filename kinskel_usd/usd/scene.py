@@ -8,7 +8,8 @@ from pxr import Usd, UsdGeom, UsdSkel
 
 from ..geometry.surface import triangulate
 from .query import sampled_at
-from .read import choose_mesh, meshes, read_markers, read_mesh
+from .character import character_markers
+from .read import choose_mesh, meshes, read_mesh
 
 #: Joints a point of the page's GPU skinning can follow (three.js's skinIndex holds four).
 DRAWN_INFLUENCES = 4
@@ -27,7 +28,7 @@ def scene_of(stage, *, mesh=None):
     without one) and ``fps``; ``markers`` {name: [x, y, z]}; ``up`` the stage's up axis
     letter.
     """
-    found = read_markers(stage)
+    found = character_markers(stage, mesh)
     prim, _ = choose_mesh(stage, mesh, found.positions)
     out = {**_as_it_stands(prim), "others": [],
            "markers": {n: p.tolist() for n, p in zip(found.names, found.positions)},

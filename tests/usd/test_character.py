@@ -380,3 +380,49 @@ def test_meshes_inside_instances_under_the_skelroot_are_said_to_be_instanced():
     assert any("2 mesh(es) inside instances under the SkelRoot </Char> left unbound" in m
                and "make </Char/EyeL>, </Char/EyeR> not instanceable" in m for m in said), said
     assert not any("not under the SkelRoot" in m for m in said), said
+
+
+def test_one_character_of_a_scene_of_two_is_rigged_with_its_own_markers(tmp_path, capsys):
+    """Two copies of the sample referenced into one scene, each with its markers: rigging
+    one named with --mesh takes its markers alone (it used to stop: both mark 'Hips'), and
+    with none named the error says to name one."""
+    from pathlib import Path
+
+    from kinskel_usd.cli.main import main
+
+    sample = Path(__file__).resolve().parents[2] / "samples" / "humanoid.usda"
+    scene = tmp_path / "scene.usda"
+    stage = Usd.Stage.CreateNew(str(scene))
+    UsdGeom.SetStageUpAxis(stage, "Y")
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+    stage.SetDefaultPrim(UsdGeom.Xform.Define(stage, "/World").GetPrim())
+    for name, x in (("A", 0.0), ("B", 2.0)):
+        character = UsdGeom.Xform.Define(stage, f"/World/{name}")
+        character.GetPrim().GetReferences().AddReference(str(sample))
+        character.AddTranslateOp().Set(Gf.Vec3d(x, 0, 0))
+    stage.Save()
+    assert main(["rig", str(scene), "-o", str(tmp_path / "no.usda")]) == 2
+    error = capsys.readouterr().err
+    assert "both mark joint 'Hips'" in error and "name the body to rig with --mesh" in error
+    assert not (tmp_path / "no.usda").exists()
+
+    rigged = tmp_path / "b.usda"
+    assert main(["--quiet", "rig", str(scene), "--mesh", "/World/B/Body", "-o", str(rigged)]) == 0
+    assert_valid_usdskel(rigged)
+    alone = kinskel_usd.rig(Usd.Stage.Open(str(sample)))
+    out = Usd.Stage.Open(str(rigged))
+    skeleton = UsdSkel.Skeleton(out.GetPrimAtPath("/World/B/Skel"))
+    assert skeleton
+    to_world = np.array(UsdGeom.Xformable(skeleton.GetPrim()).ComputeLocalToWorldTransform(
+        Usd.TimeCode.Default()))
+    placed = np.array([(np.array(m) @ to_world)[3, :3]
+                       for m in skeleton.GetBindTransformsAttr().Get()])
+    assert np.allclose(placed, alone.skeleton.positions + [2.0, 0, 0], atol=1e-4)
+    assert not out.GetPrimAtPath("/World/A/Body").HasAPI(UsdSkel.BindingAPI)
+    from kinskel_usd.usd.read import skeleton_or_markers
+
+    drawn = skeleton_or_markers(out, "/World/B")[2]  # what `kinskel preview` draws: in the
+    assert np.allclose(drawn, placed, atol=1e-6)  # world, on the body (it was 2 m aside)
+    proposed = kinskel_usd.propose_markers(Usd.Stage.Open(str(scene)), mesh="/World/B/Body")
+    assert set(proposed.sources) == {"user"} and np.allclose(
+        proposed.positions.mean(axis=0)[0], 2.0, atol=0.05)
