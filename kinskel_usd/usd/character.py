@@ -100,12 +100,18 @@ def body_parts(stage, body):
 
 def character_markers(stage, mesh=None, *, said=True):
     """The markers of the character to rig: every marker on the stage, or with its body
-    named (``mesh``), only those under the root it is rigged under (its SkelRoot), so that a
-    scene's other characters' markers are not taken for its own."""
+    named (``mesh``), those under the root it is rigged under (its SkelRoot), so that a
+    scene's other characters' markers are not taken for its own; every marker still where
+    none lies under the root (markers kept beside the character)."""
     if not mesh:
         return read_markers(stage, said=said)
-    prim, _ = choose_mesh(stage, mesh)
-    return read_markers(stage, said=said, under=skel_root_path(prim))
+    return _markers_of(stage, skel_root_path(choose_mesh(stage, mesh)[0]), said=said)
+
+
+def _markers_of(stage, root, *, said=True):
+    """The markers under ``root``, or every marker on the stage where none is."""
+    under = read_markers(stage, said=said, under=root)
+    return under if len(under) else read_markers(stage, said=said)
 
 
 def body_mesh(stage, mesh=None, markers=None):
@@ -205,7 +211,7 @@ def record_markers(stage, body, markers):
     from .asset import define_markers, move_markers
 
     root = skel_root_path(body)  # with the character, not at a scene's default prim
-    present = read_markers(stage, said=False, under=root)  # said when the rig read them
+    present = _markers_of(stage, root, said=False)  # said when the rig read them
     at = dict(zip(present.names, present.positions))
     moved = {n: p for n, p in zip(markers.names, markers.positions)
              if n in at and not np.allclose(at[n], p, rtol=0, atol=1e-9 * max(1.0, np.abs(p).max()))}

@@ -426,3 +426,27 @@ def test_one_character_of_a_scene_of_two_is_rigged_with_its_own_markers(tmp_path
     proposed = kinskel_usd.propose_markers(Usd.Stage.Open(str(scene)), mesh="/World/B/Body")
     assert set(proposed.sources) == {"user"} and np.allclose(
         proposed.positions.mean(axis=0)[0], 2.0, atol=0.05)
+
+
+def test_markers_kept_beside_a_named_body_are_still_its_own(tmp_path):
+    """A body at </Char/Body> with its markers in </Markers> beside it, named with --mesh:
+    the markers are read (none lies under the body's root), and not written again."""
+    from kinskel_usd.cli.main import main
+
+    body, markers, _ = sample_humanoid()
+    stage = Usd.Stage.CreateNew(str(tmp_path / "beside.usda"))
+    UsdGeom.SetStageUpAxis(stage, "Y")
+    stage.DefinePrim("/Char", "Xform")
+    define_mesh(stage, "/Char/Body", MeshPart("Body", body))
+    for name, point in zip(markers.names, markers.positions):
+        marker = UsdGeom.Xform.Define(stage, f"/Markers/{name}")
+        marker.AddTranslateOp().Set(Gf.Vec3d(*map(float, point)))
+        marker.GetPrim().CreateAttribute("kinskel:joint", Sdf.ValueTypeNames.String).Set(name)
+    stage.Save()
+    rigged = tmp_path / "rigged.usda"
+    assert main(["--quiet", "rig", str(tmp_path / "beside.usda"), "--mesh",
+                 "/Char/Body", "-o", str(rigged), "--propose", "never"]) == 0
+    out = Usd.Stage.Open(str(rigged))
+    from kinskel_usd.usd.read import read_markers
+
+    assert sorted(read_markers(out).names) == sorted(markers.names)  # none made twice
