@@ -7,10 +7,10 @@ placement, the tree, skin weights) run on a proxy:
 - **Body shells**: every connected shell but the loose ones — a shell holding less than
   :data:`LOOSE_AREA` of the surface, an open, flat one (a floor disc, a ground patch:
   thinner than :data:`FLAT` of its size), or a base the body stands on (a plinth under a
-  sculpt: below the rest and under their middle, see :data:`BASE_TOP`). A character made of parts (a robot, a mannequin)
-  keeps every part. Shells worn over the body (clothes, a hair cap:
-  :mod:`~kinskel_usd.geometry.layers`) are left out too. Both take the weights of the body
-  where they are nearest.
+  sculpt: below the rest and under their middle, see :data:`BASE_TOP`). A character made
+  of parts (a robot, a mannequin) keeps every part. Shells worn over the body (clothes, a
+  hair cap: :mod:`~kinskel_usd.geometry.layers`) are left out too. Both take the weights
+  of the body where they are nearest.
 - **Simplified**: a body of more than :data:`PROXY_FROM` vertices is decimated to about
   :data:`PROXY_VERTICES` by quadric edge collapse (``fast_simplification``, Garland and
   Heckbert's error metric), enough for a body's joints and weights at any scan size; the
@@ -173,7 +173,8 @@ def _body_triangles(vertices, triangles, edges, uses, up=None):
     layers = layer_shells(vertices, triangles, part, [s for s in shells if s not in loose])
     worn = np.isin(part, layers) if layers else None
     keep = ~np.isin(part, loose + layers)
-    return keep, worn, len(loose), float(share[loose].sum()), len(layers), float(share[layers].sum())
+    return (keep, worn, len(loose), float(share[loose].sum()), len(layers),
+            float(share[layers].sum()))
 
 
 def _bases(vertices, triangles, part, shells, up):

@@ -1,7 +1,7 @@
 """The ``proxy`` stage: the surface the rig is computed on, the body's own shells (loose ones
-and clothes left out) simplified when big, its defects said and mended where the rig would misread
-them: triangles repeated on the same corners (a double-sided export), triangles wound
-against their neighbours, a body wound inwards. The mesh itself is never changed."""
+and clothes left out) simplified when big, its defects said and mended where the rig would
+misread them: triangles repeated on the same corners (a double-sided export), triangles
+wound against their neighbours, a body wound inwards. The mesh itself is never changed."""
 from __future__ import annotations
 
 import warnings

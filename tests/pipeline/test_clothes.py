@@ -136,7 +136,8 @@ def test_a_jacket_over_a_shirt_as_meshes_of_their_own_rigs_and_binds_all_three(t
     said = json.loads(report.read_text())["warnings"]
     assert any("2 shell(s) lie over the body" in w for w in said), said
     bare, _ = _rig(points, triangles, markers)
-    joints = {j["marker"]: np.array(j["position"]) for j in json.loads(report.read_text())["joints"]}
+    joints = {j["marker"]: np.array(j["position"])
+              for j in json.loads(report.read_text())["joints"]}
     height = np.ptp(points[:, 1])
     for name in MARKED:
         placed = bare.skeleton.positions[list(bare.skeleton.names).index(name)]
