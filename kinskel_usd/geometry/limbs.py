@@ -33,6 +33,10 @@ HAND_LEVEL_PENALTY = 2.0
 #: branch is at least ARM_BRANCH long.
 LEG_BRANCH = 0.25
 ARM_BRANCH = 0.2
+#: Two long branches at the head's height this far apart across (share of the height) are
+#: arms raised (the generated body's hand joints at 15-45 degrees above horizontal are
+#: 0.65-0.81 apart, its fingertips farther), not a box's top corners (0.3).
+RAISED_SPAN = 0.6
 #: Toes reaching less than this share of the height in front of the shins (both feet
 #: added) do not say which way the body faces against markers the user gave.
 TOES_TELL = 0.02
@@ -175,8 +179,15 @@ def find_extremities(volume, up, *, front=None, sides=None):
                 pair, best = (a, b), score
     if pair is None:
         found = 1 if candidates else 0
+        raised = [flat[t] for t in others if branch[t] >= ARM_BRANCH * height
+                  and level[t] >= level[head] - HANDS_BELOW_CROWN * height]
+        span = max((float(np.linalg.norm(a - b)) for a in raised for b in raised), default=0.0)
         raise NotHumanoidError(f"found {found} arm{'s' * (found != 1)} beside the trunk; a "
-                               "humanoid has 2", "arm")
+                               "humanoid has 2" + (" (arms raised to the head's height? "
+                                                   "proposing takes A- to T-poses, arms 0-50 "
+                                                   "degrees below horizontal)"
+                                                   if span >= RAISED_SPAN * height else ""),
+                               "arm")
     across = flat[pair[0]] - flat[pair[1]]
     feet_across = flat[feet[0]] - flat[feet[1]]
     if across @ feet_across < 0:

@@ -142,6 +142,7 @@ def test_what_is_not_a_standing_humanoid_is_refused(shape, part):
         propose_joints(points, triangles, np.array([0.0, 1.0, 0.0]))
     assert refused.value.part == part or part is None
     assert "found" in str(refused.value)
+    assert "arms raised" not in str(refused.value)  # said only of hands at the head's height
 
 
 def test_sides_are_the_characters_own(humanoid):

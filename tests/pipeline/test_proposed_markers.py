@@ -172,6 +172,23 @@ def test_arms_held_against_the_body_are_refused_naming_them():
     assert "RightArm" in message and "--propose missing" in message
 
 
+@pytest.mark.parametrize("arm_angle", [-30.0, -15.0])
+def test_arms_raised_above_horizontal_are_refused_saying_so(arm_angle):
+    """Hands raised to the head's height are not taken for arms beside the trunk; the
+    refusal says the arms may be raised, and which poses proposing takes."""
+    from kinskel_usd.errors import NotHumanoidError
+    from kinskel_usd.geometry.sample_body import make_humanoid
+
+    body = make_humanoid(arm_angle=arm_angle)
+    mesh = PolygonMesh(body.points, body.face_counts, body.face_indices, name="arms up")
+    with pytest.raises(NotHumanoidError) as refused, warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rig_mesh(mesh, NONE)
+    message = str(refused.value)
+    assert "found 0 arms beside the trunk" in message and "arms raised" in message, message
+    assert "\n" not in message
+
+
 def test_the_robot_is_refused_naming_what_was_not_found_and_rigged_once_those_are_clicked():
     # its head is two fifths of its height and its arms hang forwards: the proposal found no
     # neck and arms that are no mirror images (confidence 0.00); rigged from them anyway, its
