@@ -19,8 +19,8 @@ def preview_file(input_path, output_path, *, mesh=None, frames=None, gif=False,
     from .geometry.surface import prepare_surface, triangulate
     from .usd.query import posed_frames
     from .usd.character import character_markers
-    from .usd.write import skel_root_path
     from .usd.read import choose_mesh, open_stage, read_mesh, skeleton_or_markers, up_vector
+    from .usd.write import skel_root_path
 
     output_path = Path(output_path)
     if not output_path.parent.resolve().is_dir():

@@ -12,7 +12,7 @@ import numpy as np
 from pxr import UsdGeom
 
 from .query import sampled_at
-from .read import ONLY_MESH, choose_mesh, meshes, read_markers, read_mesh, renders
+from .read import ONLY_MESH, choose_mesh, markers_of, meshes, read_markers, read_mesh, renders
 from .write import skel_root_path, write_rig
 
 
@@ -105,13 +105,7 @@ def character_markers(stage, mesh=None, *, said=True):
     none lies under the root (markers kept beside the character)."""
     if not mesh:
         return read_markers(stage, said=said)
-    return _markers_of(stage, skel_root_path(choose_mesh(stage, mesh)[0]), said=said)
-
-
-def _markers_of(stage, root, *, said=True):
-    """The markers under ``root``, or every marker on the stage where none is."""
-    under = read_markers(stage, said=said, under=root)
-    return under if len(under) else read_markers(stage, said=said)
+    return markers_of(stage, skel_root_path(choose_mesh(stage, mesh)[0]), said=said)
 
 
 def body_mesh(stage, mesh=None, markers=None):
@@ -211,7 +205,7 @@ def record_markers(stage, body, markers):
     from .asset import define_markers, move_markers
 
     root = skel_root_path(body)  # with the character, not at a scene's default prim
-    present = _markers_of(stage, root, said=False)  # said when the rig read them
+    present = markers_of(stage, root, said=False)  # said when the rig read them
     at = dict(zip(present.names, present.positions))
     moved = {n: p for n, p in zip(markers.names, markers.positions)
              if n in at and not np.allclose(at[n], p, rtol=0, atol=1e-9 * max(1.0, np.abs(p).max()))}

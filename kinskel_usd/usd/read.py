@@ -297,19 +297,27 @@ def read_skeleton(prim):
     return Skeleton(names, parents, np.array([matrix_from_usd(m) for m in binds]))
 
 
+def markers_of(stage, root, *, said=True):
+    """The markers under ``root`` (one character's, in a scene of several), or every marker
+    on the stage where none lies under it (markers kept beside the character)."""
+    under = read_markers(stage, said=said, under=root)
+    return under if len(under) else read_markers(stage, said=said)
+
+
 def skeleton_or_markers(stage, under=None):
     """``(names, parents, world positions, skeleton prim or None)``: the first Skeleton's
     joints at bind time, or else the stage's markers (with no parents); with ``under`` (a
-    prim path), only those under it (one character's of a scene)."""
+    prim path), only those under it (one character's of a scene: its markers as
+    :func:`markers_of` takes them)."""
     from pxr import UsdSkel
 
-    under = Sdf.Path("/") if under is None else Sdf.Path(str(under))
+    root = Sdf.Path("/") if under is None else Sdf.Path(str(under))
     skeletons = [p for p in stage.Traverse()
-                 if p.IsA(UsdSkel.Skeleton) and p.GetPath().HasPrefix(under)]
+                 if p.IsA(UsdSkel.Skeleton) and p.GetPath().HasPrefix(root)]
     if skeletons:
         rig = read_skeleton(skeletons[0])  # its bind transforms are in its own space
         to_world = world_matrix(skeletons[0])
         positions = rig.positions @ to_world[:3, :3].T + to_world[:3, 3]
         return list(rig.names), rig.parents, positions, skeletons[0]
-    found = read_markers(stage, under=under)
+    found = read_markers(stage) if under is None else markers_of(stage, root)
     return list(found.names), -np.ones(len(found), dtype=np.int64), found.positions, None

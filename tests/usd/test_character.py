@@ -450,3 +450,7 @@ def test_markers_kept_beside_a_named_body_are_still_its_own(tmp_path):
     from kinskel_usd.usd.read import read_markers
 
     assert sorted(read_markers(out).names) == sorted(markers.names)  # none made twice
+    from kinskel_usd.usd.read import skeleton_or_markers
+
+    before = Usd.Stage.Open(str(tmp_path / "beside.usda"))  # what `preview --mesh` draws
+    assert sorted(skeleton_or_markers(before, "/Char")[0]) == sorted(markers.names)
