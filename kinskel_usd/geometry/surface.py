@@ -288,6 +288,23 @@ def mesh_parts(vertices, triangles, edges=None):
     return connected_components(graph, directed=False)[1].astype(np.int64)
 
 
+
+#: A part holding this share of a surface's area or more is its main body (the MakeHuman
+#: base with a sword in its hand: 0.93; RobotExpressive's largest part, its head: 0.39).
+MAIN_BODY = 0.6
+
+
+def main_part(vertices, triangles):
+    """The triangles of the part holding most of the area, where it holds
+    :data:`MAIN_BODY` of it or more and other parts hold the rest; else None."""
+    triangles = np.asarray(triangles, dtype=np.int64)
+    part = mesh_parts(vertices, triangles)[triangles[:, 0]]
+    area = np.bincount(part, weights=triangle_areas(vertices, triangles))
+    largest = int(np.argmax(area))
+    if np.count_nonzero(area) < 2 or area[largest] < MAIN_BODY * area.sum():
+        return None
+    return triangles[part == largest]
+
 def capped(vertices, triangles, *, largest_part_only=False):
     """``(vertices, triangles)`` with every hole closed by a fan of triangles from the
     middle of its rim, facing the way the rim's triangles face (a scan's open crown or

@@ -16,7 +16,7 @@ from .. import naming
 from ..errors import BadInputError, NotHumanoidError
 from ..geometry.clicking import markers_seen_from
 from ..geometry.proposal import PROPOSED, propose_joints
-from ..geometry.surface import capped
+from ..geometry.surface import capped, main_part, triangle_areas
 from ..model import AUTO, MIN_MARKERS, Markers
 
 #: The proposed joints' names (CMU / MakeHuman), in :data:`~kinskel_usd.geometry.proposal.PROPOSED` order.
@@ -75,29 +75,20 @@ def complete_markers(mesh, surface, given, up, *, options):
     missing = [k for k in range(len(PROPOSED)) if k not in known]
     if not missing:
         return given
-    # the body's holes capped (an open crown lets the outside into its solid), the largest
-    # part's only: other parts are a character's own pieces (a robot's plates)
-    body = capped(surface.vertices, surface.triangles, largest_part_only=True)
-    try:
-        proposal = propose_joints(*body, up,
-                                  front=options.front,
-                                  known={k: surface.to_normalised(given.positions[j])
-                                         for k, j in known.items()})
-    except NotHumanoidError as error:
-        raise NotHumanoidError(_refusal(mesh, error, given, up), error.part) from None
-    except BadInputError as error:  # the given markers contradict the body
-        raise BadInputError(f"{mesh.name}: {error}") from None
-    joints = {PROPOSED_NAMES[k]: proposal.positions[k] for k in missing}
-    try:
-        clicked = markers_seen_from(proposal.front, surface.vertices, surface.triangles, joints)
-    except ValueError as error:
-        raise NotHumanoidError(f"{mesh.name}: a proposed joint has no surface in front of it "
-                               f"({error})") from None
-    names = [PROPOSED_NAMES[k] for k in missing]
-    confidence = proposal.confidence[missing]
-    lost = [n for n, c in zip(names, confidence) if c < NOT_FOUND]
-    if "Neck" in lost:  # the spine is taken from the neck: clicking the neck is enough
-        lost = [n for n in lost if n not in ("Spine", "Spine1")]
+    known = {k: surface.to_normalised(given.positions[j]) for k, j in known.items()}
+    proposal, clicked, lost, failed = _attempt(mesh, surface, surface.triangles, up, known,
+                                               missing, options)
+    main = main_part(surface.vertices, surface.triangles) if failed or lost else None
+    if main is not None:  # a prop held in a hand, a shield: propose on the body alone
+        again = _attempt(mesh, surface, main, up, known, missing, options)
+        if again[0] is not None and not again[2]:
+            proposal, clicked, lost, failed = again
+            warnings.warn(
+                f"{mesh.name}: markers proposed on the body's largest part alone: its other "
+                f"parts ({1.0 - _share(surface, main):.1%} of the surface: a prop held in a "
+                "hand, a shield?) made it no humanoid; they follow the bone nearest them")
+    if failed is not None:
+        raise NotHumanoidError(_refusal(mesh, failed, given, up), failed.part) from None
     if lost:
         raise NotHumanoidError(
             f"{mesh.name}: cannot propose markers for {', '.join(lost)}: not found on the "
@@ -105,6 +96,8 @@ def complete_markers(mesh, surface, given, up, *, options):
             "right far from mirror images); "
             "click them and pass --markers FILE.json --propose missing: the rest is proposed "
             "around them")
+    names = [PROPOSED_NAMES[k] for k in missing]
+    confidence = proposal.confidence[missing]
     unsure = [f"{n} ({c:.2f})" for n, c in zip(names, confidence) if c < LOW_CONFIDENCE]
     if unsure:
         warnings.warn(f"{mesh.name}: proposed markers with low confidence: {', '.join(unsure)}; "
@@ -113,6 +106,38 @@ def complete_markers(mesh, surface, given, up, *, options):
     return Markers(given.names + tuple(names), np.vstack([given.positions, positions]),
                    given.sources + (AUTO,) * len(names),
                    np.concatenate([given.confidence, confidence]))
+
+
+def _attempt(mesh, surface, triangles, up, known, missing, options):
+    """``(proposal, clicked, lost, failed)``: joints proposed inside the surface's
+    ``triangles``, the missing ones marked on them as seen from the front, the names of
+    those not found; or ``failed``, the NotHumanoidError saying what was not found."""
+    # the body's holes capped (an open crown lets the outside into its solid), the largest
+    # part's only: other parts are a character's own pieces (a robot's plates)
+    body = capped(surface.vertices, triangles, largest_part_only=True)
+    try:
+        proposal = propose_joints(*body, up, front=options.front, known=known)
+    except NotHumanoidError as error:
+        return None, None, None, error
+    except BadInputError as error:  # the given markers contradict the body
+        raise BadInputError(f"{mesh.name}: {error}") from None
+    joints = {PROPOSED_NAMES[k]: proposal.positions[k] for k in missing}
+    try:
+        clicked = markers_seen_from(proposal.front, surface.vertices, triangles, joints)
+    except ValueError as error:
+        raise NotHumanoidError(f"{mesh.name}: a proposed joint has no surface in front of it "
+                               f"({error})") from None
+    names = [PROPOSED_NAMES[k] for k in missing]
+    lost = [n for n, c in zip(names, proposal.confidence[missing]) if c < NOT_FOUND]
+    if "Neck" in lost:  # the spine is taken from the neck: clicking the neck is enough
+        lost = [n for n in lost if n not in ("Spine", "Spine1")]
+    return proposal, clicked, lost, None
+
+
+def _share(surface, triangles):
+    """The share of the surface's area in ``triangles``."""
+    return float(triangle_areas(surface.vertices, triangles).sum()
+                 / triangle_areas(surface.vertices, surface.triangles).sum())
 
 
 def marker_roles(markers, *, options):

@@ -1,0 +1,117 @@
+"""A character holding a prop (a sword in its hand, a shield on its forearm) as a part of
+its own: proposed as the bare body, the prop following the bone that holds it."""
+import warnings
+
+import numpy as np
+import pytest
+import trimesh
+
+import kinskel_usd
+from kinskel_usd.errors import NotHumanoidError
+from kinskel_usd.geometry.surface import main_part
+from kinskel_usd.model import Markers, PolygonMesh
+from kinskel_usd.options import RigOptions
+from kinskel_usd.pipeline.rig import rig_mesh
+from realdata import MARKED, body
+
+
+def _bar(start, end, width):
+    """A square bar of ``width`` from ``start`` to ``end``."""
+    along = end - start
+    length = float(np.linalg.norm(along))
+    bar = trimesh.creation.box(extents=(width, width, length))
+    z = along / length
+    x = np.cross(z, [0.0, 1.0, 0.0])
+    x /= np.linalg.norm(x)
+    place = np.eye(4)
+    place[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+    place[:3, 3] = 0.5 * (start + end)
+    bar.apply_transform(place)
+    return bar
+
+
+def _holding(name, prop):
+    """The MakeHuman body ``name`` with a prop: ``"sword down"`` (along the leg, past the
+    knee), ``"sword forward"`` (held out in front) in the right hand, or ``"shield"`` (a disc
+    on the outside of the left forearm); with the body's truth and the prop's first point."""
+    points, triangles, truth, _ = body(name)
+    height = np.ptp(points[:, 1])
+    hand, elbow = truth["RightHand"], truth["RightForeArm"]
+    grip = hand + (hand - elbow) / np.linalg.norm(hand - elbow) * 0.06 * height
+    if prop == "sword down":
+        part = _bar(grip + np.array([0.0, 0.05, 0.02]) * height,
+                    grip - np.array([0.0, 0.45, -0.1]) * height, 0.02 * height)
+    elif prop == "sword forward":
+        part = _bar(grip - np.array([0.0, 0.0, 0.05]) * height,
+                    grip + np.array([0.0, 0.05, 0.5]) * height, 0.02 * height)
+    else:
+        part = trimesh.creation.cylinder(radius=0.15 * height, height=0.02 * height)
+        part.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0]))
+        part.apply_translation(0.5 * (truth["LeftForeArm"] + truth["LeftHand"])
+                               + [0.06 * height, 0.0, 0.0])
+    return (np.vstack([points, part.vertices]),
+            np.vstack([triangles, np.asarray(part.faces) + len(points)]), truth, len(points))
+
+
+def _mesh(points, triangles):
+    return PolygonMesh(points, np.full(len(triangles), 3), triangles.ravel())
+
+
+def _rig(points, triangles):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        rig = rig_mesh(_mesh(points, triangles), Markers((), np.zeros((0, 3))),
+                       options=RigOptions(spine="back"))
+    return rig, [str(w.message) for w in caught]
+
+
+@pytest.fixture(scope="module")
+def bare():
+    points, triangles, _, _ = body("mh_base_neutral")
+    rig, _ = _rig(points, triangles)
+    return dict(zip(rig.skeleton.names, rig.skeleton.bind_transforms[:, 3, :3]))
+
+
+@pytest.mark.parametrize("prop, holder", [("sword down", "RightHand"),
+                                          ("sword forward", "RightHand"),
+                                          ("shield", "LeftHand")])
+def test_a_character_holding_a_prop_is_rigged_as_the_bare_body(bare, prop, holder):
+    """Measured: every joint 0.00 % of the height from the bare body's, the prop wholly on
+    the hand that holds it. Before, each was refused: the sword's tip or the shield's rim
+    was taken for a hand ("cannot propose markers for LeftArm, LeftForeArm, LeftHand,
+    RightArm, …: not found on the mesh")."""
+    points, triangles, truth, first = _holding("mh_base_neutral", prop)
+    rig, said = _rig(points, triangles)
+    height = np.ptp(points[:, 1])
+    joints = dict(zip(rig.skeleton.names, rig.skeleton.bind_transforms[:, 3, :3]))
+    apart = [np.linalg.norm(joints[n] - bare[n]) / height for n in MARKED]
+    assert np.mean(apart) <= 0.003 and max(apart) <= 0.01, apart
+    assert any("largest part alone" in m and "prop" in m for m in said), said
+    weights = rig.weights
+    on = np.where(weights.indices[first:] == rig.skeleton.names.index(holder),
+                  weights.weights[first:], 0.0).sum(axis=1)
+    assert on.min() >= 0.99, on.min()
+
+
+def test_the_body_alone_is_not_tried_without_a_main_part():
+    """A character of many parts, none holding most of the surface (a robot's), has no body
+    to propose on alone; one piece has no other parts to leave out."""
+    parts = [trimesh.creation.box(extents=(1, 1, 1)).apply_translation([2.0 * k, 0, 0])
+             for k in range(3)]
+    many = trimesh.util.concatenate(parts)
+    assert main_part(many.vertices, np.asarray(many.faces)) is None
+    one = parts[0]
+    assert main_part(one.vertices, np.asarray(one.faces)) is None
+    big = trimesh.util.concatenate([trimesh.creation.box(extents=(3, 3, 3)), parts[1]])
+    kept = main_part(big.vertices, np.asarray(big.faces))
+    assert len(kept) == 12 and kept.max() < 8
+
+
+def test_a_prop_that_is_no_humanoid_either_is_still_refused():
+    """A box holding a smaller box: neither the whole nor its largest part is a humanoid;
+    the refusal says what was not found, as before."""
+    big = trimesh.creation.box(extents=(0.4, 1.8, 0.3))
+    small = trimesh.creation.box(extents=(0.1, 0.1, 0.1)).apply_translation([0.5, 0.5, 0])
+    both = trimesh.util.concatenate([big, small])
+    with pytest.raises(NotHumanoidError, match="not a standing humanoid"):
+        kinskel_usd.propose_markers(_mesh(both.vertices, np.asarray(both.faces)))
