@@ -71,6 +71,12 @@ MIN_LEG = 0.25
 #: to the inner thigh near the top. Measured on the 9 bodies with ground truth, the line
 #: passes 0.4-2.7 % inside (1.4 % on average); all 9 are inside.
 HIP_OUTSIDE = 0.013
+#: A foot's line and a shin's whose directions' cosine is at most this (53 degrees or more
+#: apart) meet at a clear ankle: measured 0.11-0.60 on the 8 bodies with ground truth proposed in
+#: five facings, where the proposed ankles are among the best joints (0.83 % of the height
+#: median). (The quality had been 1 - cosine, 0.40-0.89: 16 of those 40 rigs named a foot
+#: as unsure, and no other joint.)
+CLEAR_ANKLE = 0.6
 #: The shin's line is fitted over this share of the height above the ankle.
 SHIN_FIT = 0.15
 #: The knee's share of the way from the ankle up to the hip.
@@ -258,7 +264,8 @@ def _ankle(leg, up, height):
     The smoothed path turns upright above the joint (it rounds the corner), and the
     corner where the foot's line meets the shin's lies below it (the foot's line runs
     low, nearer the sole than the instep); the ankle is halfway between the two. Quality
-    is how sharp the corner is."""
+    is how clear the corner is: 1 where the shin's and the foot's lines meet at
+    :data:`CLEAR_ANKLE` or more, down to 0.5 where they are nearly one line (no corner)."""
     upright = leg.tangents @ up > UPRIGHT
     if not upright.any():
         raise NotHumanoidError("found no upright leg: the legs do not stand (a sitting or "
@@ -270,7 +277,9 @@ def _ankle(leg, up, height):
     if shin is None or foot is None or abs(shin[1] @ foot[1]) > 0.9:
         return ankle_i, leg.points[ankle_i], 0.5
     corner = _closest_between(shin, foot)
-    return ankle_i, 0.5 * (corner + leg.points[ankle_i]), float(np.clip(1.0 - abs(shin[1] @ foot[1]), 0.0, 1.0))
+    bend = abs(shin[1] @ foot[1])
+    quality = 1.0 - 0.5 * float(np.clip((bend - CLEAR_ANKLE) / (0.9 - CLEAR_ANKLE), 0.0, 1.0))
+    return ankle_i, 0.5 * (corner + leg.points[ankle_i]), quality
 
 
 def _line(points):

@@ -74,9 +74,12 @@ def test_the_proposed_names_have_the_proposed_roles():
 @pytest.mark.parametrize("name", sorted(MEASURED))
 def test_every_body_rigged_from_proposed_markers_alone(name):
     mesh, truth = _subject(name)
-    result, error, parents, _ = _rig(mesh, truth)
+    result, error, parents, caught = _rig(mesh, truth)
     assert set(result.marker_names) == set(PROPOSED_NAMES)
     assert {j["source"] for j in result.report.joints} == {"auto"}
+    # none is named as unsure: their feet had been (confidence 0.40-0.49, on 16 of the 40
+    # rigs of these bodies in five facings) where the ankles are among the best joints
+    assert not [w for w in caught if "low confidence" in w], caught
     assert parents == {n: CMU_PARENTS[n] for n in PROPOSED_NAMES}
     mean, worst, trunk = _figures(error)
     limit_mean, limit_worst, limit_trunk = MEASURED[name]
