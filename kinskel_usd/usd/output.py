@@ -138,7 +138,14 @@ def stage_to_write(input_path, output_path, layer=False):
         root.TransferContent(source.Flatten())
         root.documentation = source.GetRootLayer().documentation
         _reanchor_assets(root, source, Path(output_path).resolve().parent)
-        return Usd.Stage.Open(root)
+        stage = Usd.Stage.Open(root)
+        # an input that leaves its units or up axis to USD's fallbacks gets them written
+        # down, as they are read (validators and DCCs ask for them)
+        if not root.pseudoRoot.HasInfo(UsdGeom.Tokens.metersPerUnit):
+            UsdGeom.SetStageMetersPerUnit(stage, UsdGeom.GetStageMetersPerUnit(source))
+        if not root.pseudoRoot.HasInfo(UsdGeom.Tokens.upAxis):
+            UsdGeom.SetStageUpAxis(stage, UsdGeom.GetStageUpAxis(source))
+        return stage
     root.subLayerPaths.append(str(Path(input_path).resolve()))  # relative once saved
     stage = Usd.Stage.Open(root)
     UsdGeom.SetStageUpAxis(stage, UsdGeom.GetStageUpAxis(source))

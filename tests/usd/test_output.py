@@ -146,3 +146,30 @@ def test_a_texture_the_input_names_relatively_is_named_relatively_from_the_outpu
         f"kinskel: error: {tmp_path / 'out' / 'missing.usdz'}: could not package usdz: 1 file(s) "
         f"it names are missing: {grey}")
     assert not (tmp_path / "out" / "missing.usdz").exists()
+
+
+@pytest.mark.parametrize("layer", [False, True])
+def test_an_input_that_leaves_its_units_to_usds_fallbacks_gets_them_written(sample, tmp_path, layer):
+    """An asset with no metersPerUnit and no upAxis (USD reads 0.01 and Y): its rig says
+    both, as they were read, so that validators and DCCs find them. The flattened output
+    had neither and failed usdskel_check (MissingMetersPerUnitMetadata)."""
+    from pxr import Sdf, Usd, UsdGeom
+
+    from usdcheck import assert_valid_usdskel
+
+    bare = Sdf.Layer.FindOrOpen(str(sample))
+    copy = Sdf.Layer.CreateNew(str(tmp_path / "bare.usda"))
+    copy.TransferContent(bare)
+    for key in ("metersPerUnit", "upAxis"):
+        copy.pseudoRoot.ClearInfo(key)
+    copy.Save()
+    before = copy.ExportToString()
+    rigged = tmp_path / "rigged.usda"
+    assert main(["--quiet", "rig", str(tmp_path / "bare.usda"), "-o", str(rigged)]
+                + (["--layer"] if layer else [])) == 0
+    assert_valid_usdskel(rigged)
+    written = Sdf.Layer.FindOrOpen(str(rigged))
+    info = written.pseudoRoot
+    assert info.GetInfo("metersPerUnit") == 0.01 and info.GetInfo("upAxis") == "Y"
+    assert UsdGeom.GetStageMetersPerUnit(Usd.Stage.Open(str(rigged))) == 0.01
+    assert Sdf.Layer.FindOrOpen(str(tmp_path / "bare.usda")).ExportToString() == before
