@@ -250,7 +250,7 @@ class MeshRig:
     surface_weights: SkinWeights = None
     markers: Markers = None
 
-    def carried_weights(self, points, max_influences=4):
+    def carried_weights(self, points, max_influences=4, *, faces=None):
         """Weights for other points (clothes, eyes, hair cards), from the closest point of
         the body's surface (see :func:`~kinskel_usd.geometry.skinning.carried_weights`).
 
@@ -258,10 +258,28 @@ class MeshRig:
         ----------
         points : (n, 3) float64 ndarray
             In the same space and units as the body mesh.
+        faces : (face_counts, face_indices), optional
+            The points' own polygons (another mesh's): each of its separate parts that
+            holds no joint (a sword, an eye, a hair card) then follows one bone, as the
+            body's own parts do (:func:`~kinskel_usd.geometry.skinning.parts_follow_one_bone`);
+            points that coincide (split at a UV seam) are one.
         """
-        from .geometry.skinning import carried_weights
+        from .geometry.skinning import carried_weights, parts_follow_one_bone
 
-        return SkinWeights(*carried_weights(
+        points = np.asarray(points, dtype=np.float64)
+        where, vertex, triangles = points, None, None
+        if faces is not None and len(faces[1]):
+            from .geometry.surface import prepare_surface
+
+            own = prepare_surface(points, *faces)
+            where, vertex = own.vertices * own.scale + own.centre, own.point_vertex
+            triangles = own.triangles
+        indices, weights = carried_weights(
             self.surface.vertices, self.surface.triangles, self.surface_weights.indices,
-            self.surface_weights.weights, self.surface.to_normalised(points),
-            len(self.skeleton.names), max_influences=max_influences))
+            self.surface_weights.weights, self.surface.to_normalised(where),
+            len(self.skeleton.names), max_influences=max_influences)
+        if vertex is not None:
+            indices, weights = parts_follow_one_bone(where, triangles, indices, weights,
+                                                     self.skeleton.bind_transforms, apart=True)
+            indices, weights = indices[vertex], weights[vertex]
+        return SkinWeights(indices, weights)

@@ -190,7 +190,7 @@ def _spans(points, frame, rays):
     return min(below, 1.0 - below) >= SPAN_SHARE
 
 
-def parts_follow_one_bone(vertices, triangles, indices, weights, frames):
+def parts_follow_one_bone(vertices, triangles, indices, weights, frames, *, apart=False):
     """Rigid parts move whole: every separate part of the mesh that holds no joint (a
     mannequin's forearm, a robot's shin plate, an eye) takes the one joint that weighs most
     over it; a part that spans a joint (a torso holding the spine, a sleeve over the elbow:
@@ -204,6 +204,9 @@ def parts_follow_one_bone(vertices, triangles, indices, weights, frames):
         Skin weights per vertex.
     frames : (k, 4, 4) float64 ndarray
         Joint-to-world matrices, +Y along the bone.
+    apart : bool
+        The mesh lies apart from the body (another mesh of the character, a sword): one
+        part is a part too, not the whole body.
 
     Returns
     -------
@@ -212,21 +215,26 @@ def parts_follow_one_bone(vertices, triangles, indices, weights, frames):
     """
     joints = frames[:, :3, 3]
     parts = mesh_parts(vertices, triangles)
-    if parts.max() == 0:
+    count = int(parts.max()) + 1 if len(parts) else 0
+    if count < (1 if apart else 2):
         return indices, weights
-    indices, weights = indices.copy(), weights.copy()
+    # per part at once (hair cards come in thousands): bounds, and each joint's weight
+    order = np.argsort(parts, kind="stable")
+    starts = np.searchsorted(parts[order], np.arange(count))
+    lo = np.minimum.reduceat(vertices[order], starts, axis=0)
+    hi = np.maximum.reduceat(vertices[order], starts, axis=0)
+    totals = np.bincount((parts[:, None] * len(joints) + indices).ravel(), weights.ravel(),
+                         minlength=count * len(joints)).reshape(count, len(joints))
+    holds = ((joints[None] >= lo[:, None]) & (joints[None] <= hi[:, None])).all(axis=2)
+    rigid = np.ones(count, dtype=bool)
     triangle_part = parts[triangles[:, 0]]
-    for part in range(int(parts.max()) + 1):
-        members = np.flatnonzero(parts == part)
-        lo, hi = vertices[members].min(axis=0), vertices[members].max(axis=0)
-        candidates = np.flatnonzero(((joints >= lo) & (joints <= hi)).all(axis=1))
-        if len(candidates):
-            rays = RayCaster(vertices, triangles[triangle_part == part])
-            if any(_spans(vertices[members], frames[j], rays) for j in candidates):
-                continue
-        totals = np.bincount(indices[members].ravel(), weights[members].ravel(),
-                             minlength=len(joints))
-        indices[members] = int(np.argmax(totals))
-        weights[members] = 0.0
-        weights[members, 0] = 1.0
+    for part in np.flatnonzero(holds.any(axis=1)):
+        rays = RayCaster(vertices, triangles[triangle_part == part])
+        members = vertices[parts == part]
+        rigid[part] = not any(_spans(members, frames[j], rays) for j in np.flatnonzero(holds[part]))
+    follows = rigid[parts]
+    indices, weights = indices.copy(), weights.copy()
+    indices[follows] = np.argmax(totals, axis=1)[parts[follows], None]
+    weights[follows] = 0.0
+    weights[follows, 0] = 1.0
     return indices, weights

@@ -170,12 +170,19 @@ def write_character_rig(stage, body, rig, parts=None):
     slots = rig.weights.indices.shape[1]
     in_parts = {str(prim.GetPath()) for prim in parts}
     bound = list(zip(parts[1:], own[1:])) + [
-        (prim, rig.carried_weights(read_mesh(prim)[0].points, slots))
+        (prim, _carried(rig, read_mesh(prim)[0], slots))
         for prim in others if str(prim.GetPath()) not in in_parts]
     paths = write_rig(stage, body, rig.skeleton, own[0], others=bound)
     _settle_sampled_points(stage, [body] + [prim for prim, _ in bound])
     return paths, [prim for prim, _ in bound], skipped
 
+
+
+def _carried(rig, polygons, slots):
+    """Another mesh's weights: its closest body points', each of its parts that holds no
+    joint following one bone (a sword, an eye; clothes over a joint keep smooth weights)."""
+    return rig.carried_weights(polygons.points, slots,
+                               faces=(polygons.face_counts, polygons.face_indices))
 
 def _settle_sampled_points(stage, prims):
     """Bound meshes whose points have time samples only get the sample the rig was made

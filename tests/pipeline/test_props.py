@@ -115,3 +115,55 @@ def test_a_prop_that_is_no_humanoid_either_is_still_refused():
     both = trimesh.util.concatenate([big, small])
     with pytest.raises(NotHumanoidError, match="not a standing humanoid"):
         kinskel_usd.propose_markers(_mesh(both.vertices, np.asarray(both.faces)))
+
+
+def test_a_sword_of_its_own_moves_with_the_hand_and_a_shirt_of_its_own_stays_smooth(tmp_path):
+    """The sword and a shirt as meshes of their own beside the body: each takes the weights
+    of the body's closest points, and the sword, holding no joint, then follows the hand
+    alone. Measured over the CMU walk: the sword's skinned points (UsdSkel.Cache) within
+    2e-6 of the hand's rigid motion, where they had strayed 0.7 % of the height (its pommel
+    took 9 % of the forearm); the shirt's weights as before."""
+    from pxr import Usd, UsdGeom, UsdSkel, Vt
+
+    from clothes_fixture import dressed
+    from kinskel_usd.cli.main import main
+    from realdata import DATA
+    from usdcheck import assert_valid_usdskel
+
+    points, triangles, layers, truth, _ = dressed(offsets=(0.012,))
+    armed, faces, _, first = _holding("mh_base_neutral", "sword forward")
+    stage = Usd.Stage.CreateNew(str(tmp_path / "armed.usda"))
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    stage.SetDefaultPrim(UsdGeom.Xform.Define(stage, "/Hero").GetPrim())
+    for name, (p, t) in {"Body": (points, triangles), "Shirt": layers[0],
+                         "Sword": (armed[first:], faces[len(triangles):] - first)}.items():
+        mesh = UsdGeom.Mesh.Define(stage, f"/Hero/{name}")
+        mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(np.asarray(p, dtype=np.float32)))
+        mesh.CreateFaceVertexCountsAttr(Vt.IntArray([3] * len(t)))
+        mesh.CreateFaceVertexIndicesAttr(Vt.IntArray(np.asarray(t).ravel().tolist()))
+    stage.Save()
+    walked = tmp_path / "walk.usda"
+    assert main(["--quiet", "animate", str(tmp_path / "armed.usda"),
+                 str(DATA / "motion/cmu_cgspeed/02_01_walk.bvh"), "-o", str(walked)]) == 0
+    assert_valid_usdskel(walked)
+    stage = Usd.Stage.Open(str(walked))
+    root = UsdSkel.Root(stage.GetPrimAtPath("/Hero"))
+    cache = UsdSkel.Cache()
+    cache.Populate(root, Usd.PrimDefaultPredicate)
+    skeleton = UsdSkel.Skeleton(next(p for p in stage.Traverse() if p.IsA(UsdSkel.Skeleton)))
+    query = cache.GetSkelQuery(skeleton)
+    hand = [str(n).split("/")[-1] for n in query.GetJointOrder()].index("RightHand")
+    targets = {t.GetPrim().GetName(): t for t in
+               cache.ComputeSkelBinding(root, skeleton, Usd.PrimDefaultPredicate).GetSkinningTargets()}
+    rest = np.array(UsdGeom.Mesh(stage.GetPrimAtPath("/Hero/Sword")).GetPointsAttr().Get())
+    height = np.ptp(points[:, 1])
+    for frame in range(0, 340, 40):
+        moves = query.ComputeSkinningTransforms(frame)
+        skinned = Vt.Vec3fArray.FromNumpy(rest.astype(np.float32))
+        targets["Sword"].ComputeSkinnedPoints(moves, skinned, frame)
+        rigid = np.column_stack([rest, np.ones(len(rest))]) @ np.array(moves[hand])
+        assert np.abs(np.array(skinned) - rigid[:, :3]).max() / height < 1e-5, frame
+    shirt = UsdSkel.BindingAPI(stage.GetPrimAtPath("/Hero/Shirt"))
+    size = shirt.GetJointWeightsPrimvar().GetElementSize()
+    heaviest = np.array(shirt.GetJointWeightsAttr().Get()).reshape(-1, size).max(axis=1)
+    assert np.mean(heaviest < 0.95) > 0.2, np.mean(heaviest < 0.95)  # blended, not rigid
