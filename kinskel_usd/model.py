@@ -220,6 +220,12 @@ class RigReport:
         return done
 
 
+#: Another mesh's part that takes this share of its weight from one joint follows it alone
+#: (a sword held in a hand: 0.97, its pommel's points 9 % on the forearm); one that blends
+#: more (a hair card hanging from the head down the neck) keeps its blend.
+CARRIED_RIGID = 0.9
+
+
 @dataclass(frozen=True)
 class MeshRig:
     """What :func:`~kinskel_usd.pipeline.rig.rig_mesh` returns (plain data: the USD side
@@ -260,9 +266,10 @@ class MeshRig:
             In the same space and units as the body mesh.
         faces : (face_counts, face_indices), optional
             The points' own polygons (another mesh's): each of its separate parts that
-            holds no joint (a sword, an eye, a hair card) then follows one bone, as the
-            body's own parts do (:func:`~kinskel_usd.geometry.skinning.parts_follow_one_bone`);
-            points that coincide (split at a UV seam) are one.
+            holds no joint and takes :data:`CARRIED_RIGID` of its weight from one joint
+            (a sword, an eye) then follows that one alone, as the body's own parts do
+            (:func:`~kinskel_usd.geometry.skinning.parts_follow_one_bone`); points that
+            coincide (split at a UV seam) are one.
         """
         from .geometry.skinning import carried_weights, parts_follow_one_bone
 
@@ -280,6 +287,7 @@ class MeshRig:
             len(self.skeleton.names), max_influences=max_influences)
         if vertex is not None:
             indices, weights = parts_follow_one_bone(where, triangles, indices, weights,
-                                                     self.skeleton.bind_transforms, apart=True)
+                                                     self.skeleton.bind_transforms, apart=True,
+                                                     dominant=CARRIED_RIGID)
             indices, weights = indices[vertex], weights[vertex]
         return SkinWeights(indices, weights)

@@ -190,7 +190,8 @@ def _spans(points, frame, rays):
     return min(below, 1.0 - below) >= SPAN_SHARE
 
 
-def parts_follow_one_bone(vertices, triangles, indices, weights, frames, *, apart=False):
+def parts_follow_one_bone(vertices, triangles, indices, weights, frames, *, apart=False,
+                          dominant=0.0):
     """Rigid parts move whole: every separate part of the mesh that holds no joint (a
     mannequin's forearm, a robot's shin plate, an eye) takes the one joint that weighs most
     over it; a part that spans a joint (a torso holding the spine, a sleeve over the elbow:
@@ -207,6 +208,10 @@ def parts_follow_one_bone(vertices, triangles, indices, weights, frames, *, apar
     apart : bool
         The mesh lies apart from the body (another mesh of the character, a sword): one
         part is a part too, not the whole body.
+    dominant : float
+        Only a part whose heaviest joint holds at least this share of its weight follows
+        it (weights taken from elsewhere: a long hair card over the head and neck keeps
+        its blend).
 
     Returns
     -------
@@ -226,9 +231,9 @@ def parts_follow_one_bone(vertices, triangles, indices, weights, frames, *, apar
     totals = np.bincount((parts[:, None] * len(joints) + indices).ravel(), weights.ravel(),
                          minlength=count * len(joints)).reshape(count, len(joints))
     holds = ((joints[None] >= lo[:, None]) & (joints[None] <= hi[:, None])).all(axis=2)
-    rigid = np.ones(count, dtype=bool)
+    rigid = totals.max(axis=1) >= dominant * np.maximum(totals.sum(axis=1), 1e-300)
     triangle_part = parts[triangles[:, 0]]
-    for part in np.flatnonzero(holds.any(axis=1)):
+    for part in np.flatnonzero(holds.any(axis=1) & rigid):
         rays = RayCaster(vertices, triangles[triangle_part == part])
         members = vertices[parts == part]
         rigid[part] = not any(_spans(members, frames[j], rays) for j in np.flatnonzero(holds[part]))

@@ -180,7 +180,8 @@ def write_character_rig(stage, body, rig, parts=None):
 
 def _carried(rig, polygons, slots):
     """Another mesh's weights: its closest body points', each of its parts that holds no
-    joint following one bone (a sword, an eye; clothes over a joint keep smooth weights)."""
+    joint and nearly follows one bone already following it alone (a sword, an eye; clothes
+    over a joint and long hair cards keep their blend)."""
     return rig.carried_weights(polygons.points, slots,
                                faces=(polygons.face_counts, polygons.face_indices))
 

@@ -167,3 +167,39 @@ def test_a_sword_of_its_own_moves_with_the_hand_and_a_shirt_of_its_own_stays_smo
     size = shirt.GetJointWeightsPrimvar().GetElementSize()
     heaviest = np.array(shirt.GetJointWeightsAttr().Get()).reshape(-1, size).max(axis=1)
     assert np.mean(heaviest < 0.95) > 0.2, np.mean(heaviest < 0.95)  # blended, not rigid
+
+
+def test_a_hair_card_on_the_scalp_follows_the_head_and_a_long_one_keeps_its_blend():
+    """Cards as another mesh: one on the back of the head takes the head alone; one hanging
+    from the crown down the neck to the shoulders blends as the skin beneath it does."""
+    from realdata import clicked_markers
+
+    points, triangles, truth, front = body("mh_base_neutral")
+    markers = clicked_markers(points, triangles, truth, front)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rig = rig_mesh(_mesh(points, triangles),
+                       Markers(tuple(markers), np.array(list(markers.values()))),
+                       options=RigOptions(spine="back"))
+    height = np.ptp(points[:, 1])
+    head = truth["Head"]
+
+    def card(top, bottom, rows=8):
+        """A strip 6 % of the height wide down the back of the body, 0.5 % off its skin."""
+        near = np.abs(points[:, 0] - head[0]) < 0.03 * height
+        strip = []
+        for y in np.linspace(top, bottom, rows):
+            level = near & (np.abs(points[:, 1] - y) < 0.01 * height)
+            z = points[level, 2].min() - 0.005 * height
+            strip += [[head[0] - 0.03 * height, y, z], [head[0] + 0.03 * height, y, z]]
+        quads = [[2 * k, 2 * k + 1, 2 * k + 3, 2 * k + 2] for k in range(rows - 1)]
+        return np.array(strip), (np.full(rows - 1, 4), np.array(quads).ravel())
+
+    names = list(rig.skeleton.names)
+    short, faces = card(head[1] + 0.09 * height, head[1] + 0.04 * height)
+    weights = rig.carried_weights(short, faces=faces)
+    assert (weights.indices[:, 0] == names.index("Head")).all() and (weights.weights[:, 0] == 1).all()
+    long, faces = card(head[1] + 0.08 * height, truth["Spine1"][1])
+    weights = rig.carried_weights(long, faces=faces)
+    assert len(set(weights.indices[weights.weights > 0.05].tolist())) >= 2, weights
+    assert weights.weights.max(axis=1).min() < 0.95
