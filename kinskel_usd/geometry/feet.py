@@ -2,11 +2,14 @@
 
 Seen from the front, a foot's contracted curve runs along the viewing line, so the curve
 does not say how deep along that line the ankle or the toe joint lies: the shin above the
-ankle does, and the ankle behind the toe.
+ankle does, and the ankle behind the toe. Proposing markers finds the ankle where a leg's
+medial path turns from the foot's line to the shin's (:func:`ankle_on_the_path`).
 """
 from __future__ import annotations
 
 import numpy as np
+
+from ..errors import NotHumanoidError
 
 #: A toe seen head-on is placed at the contracted tip of its marker's nearest vertices, the
 #: end of the foot's curve, ahead of the ball of the foot where rigs put the toe joint; it
@@ -21,6 +24,18 @@ BALL_SHARE = 0.85
 HEEL_SHARE = 0.17
 #: The foot is the surface within this share of the height beside the ankle, below it.
 FOOT_HALF_WIDTH = 0.03
+#: A leg's path is upright where its direction is within acos(0.85) = 32 degrees of up.
+UPRIGHT = 0.85
+#: A foot's line and a shin's whose directions' cosine is at most this (53 degrees or more
+#: apart) meet at a clear ankle: measured 0.11-0.60 on the 8 bodies with ground truth
+#: proposed in five facings, where the proposed ankles are among the best joints (0.83 % of
+#: the height median). (The quality had been 1 - cosine, 0.40-0.89: 16 of those 40 rigs
+#: named a foot as unsure, and no other joint.)
+CLEAR_ANKLE = 0.6
+#: Lines whose cosine is over this are one line: the path shows no corner to find.
+NO_CORNER = 0.9
+#: The shin's line is fitted over this share of the height above the ankle.
+SHIN_FIT = 0.15
 
 
 def one_side_pairs(roles, role, other):
@@ -95,3 +110,45 @@ def has_heel(vertices, ankle, up, front):
     sole = foot & (rise < 0.5 * rise[foot].min())
     behind, length = -ahead[sole].min(), ahead[foot].max() - ahead[sole].min()
     return bool(length > 0 and behind > HEEL_SHARE * length)
+
+
+def ankle_on_the_path(leg, up, height):
+    """``(index, point, quality)`` of the ankle on a leg's medial path (a
+    :class:`~kinskel_usd.geometry.limbs.LimbPath` from the toes up).
+
+    The smoothed path turns upright above the joint (it rounds the corner), and the
+    corner where the foot's line meets the shin's lies below it (the foot's line runs
+    low, nearer the sole than the instep); the ankle is halfway between the two. Quality
+    is how clear the corner is: 1 where the shin's and the foot's lines meet at
+    :data:`CLEAR_ANKLE` or more, down to 0.5 where they are nearly one line (no corner)."""
+    upright = leg.tangents @ up > UPRIGHT
+    if not upright.any():
+        raise NotHumanoidError("found no upright leg: the legs do not stand (a sitting or "
+                               "lying pose?)", "leg")
+    ankle_i = int(np.argmax(upright))
+    turn = leg.arc[ankle_i]
+    shin = _line(leg.points[(leg.arc >= turn) & (leg.arc <= turn + SHIN_FIT * height)])
+    foot = _line(leg.points[(leg.arc >= 0.1 * turn) & (leg.arc <= 0.6 * turn)])
+    if shin is None or foot is None or abs(shin[1] @ foot[1]) > NO_CORNER:
+        return ankle_i, leg.points[ankle_i], 0.5
+    corner = _closest_between(shin, foot)
+    bend = abs(shin[1] @ foot[1])
+    quality = 1.0 - 0.5 * float(np.clip((bend - CLEAR_ANKLE) / (NO_CORNER - CLEAR_ANKLE), 0.0, 1.0))
+    return ankle_i, 0.5 * (corner + leg.points[ankle_i]), quality
+
+
+def _line(points):
+    """``(centre, unit direction)`` of the points' best-fitting line, or None."""
+    if len(points) < 3:
+        return None
+    centre = points.mean(axis=0)
+    return centre, np.linalg.svd(points - centre, full_matrices=False)[2][0]
+
+
+def _closest_between(a, b):
+    """The middle of the shortest segment between two (non-parallel) lines."""
+    (p, u), (q, v) = a, b
+    w, uv = p - q, u @ v
+    s = (uv * (v @ w) - (u @ w)) / (1.0 - uv * uv)
+    t = ((v @ w) - uv * (u @ w)) / (1.0 - uv * uv)
+    return 0.5 * ((p + s * u) + (q + t * v))

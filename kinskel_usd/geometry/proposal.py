@@ -30,6 +30,7 @@ from scipy.spatial import cKDTree
 from ..errors import NotHumanoidError
 from ..roles import CENTRE, LEFT, RIGHT, JointRoles
 from .body_volume import BodyVolume, grid_turn
+from .feet import ankle_on_the_path
 from .arms import arm_joints, arm_reach
 from .limbs import find_extremities, limb_path
 from .midplane import across_the_body, mirror_confidence, standing_line
@@ -40,9 +41,9 @@ PROPOSED = ((("pelvis", CENTRE), ("spine", CENTRE), ("spine", CENTRE), ("neck", 
              ("head", CENTRE))
             + tuple((role, side) for side in (LEFT, RIGHT)
                     for role in ("upper_arm", "forearm", "hand", "thigh", "shin", "foot", "toe")))
-#: A leg's path is upright where its direction is within acos(0.85) = 32 degrees of up, and
-#: has turned in at the hip where that falls below 0.75 (41 degrees).
-UPRIGHT, TURNED_IN = 0.85, 0.75
+#: A leg's path has turned in at the hip where its direction falls below 0.75 of up (41
+#: degrees off; it is upright within :data:`~kinskel_usd.geometry.feet.UPRIGHT`).
+TURNED_IN = 0.75
 #: The hips lie this share of the height below the point where the legs' paths meet
 #: (the pelvis); legs shorter than this share of the height do not stand.
 HIP_DROP = 0.03
@@ -71,14 +72,6 @@ MIN_LEG = 0.25
 #: to the inner thigh near the top. Measured on the 9 bodies with ground truth, the line
 #: passes 0.4-2.7 % inside (1.4 % on average); all 9 are inside.
 HIP_OUTSIDE = 0.013
-#: A foot's line and a shin's whose directions' cosine is at most this (53 degrees or more
-#: apart) meet at a clear ankle: measured 0.11-0.60 on the 8 bodies with ground truth proposed in
-#: five facings, where the proposed ankles are among the best joints (0.83 % of the height
-#: median). (The quality had been 1 - cosine, 0.40-0.89: 16 of those 40 rigs named a foot
-#: as unsure, and no other joint.)
-CLEAR_ANKLE = 0.6
-#: The shin's line is fitted over this share of the height above the ankle.
-SHIN_FIT = 0.15
 #: The knee's share of the way from the ankle up to the hip.
 KNEE_SHARE = 0.49
 #: The ball of the foot's share of the way from the toe tip back to the ankle.
@@ -190,7 +183,7 @@ def _propose(vertices, triangles, up, front, known, grid_offset):
     put("head", CENTRE, crown.at(min(HEAD_SHARE * narrowest, neck_s)), quality)
     neck = put("neck", CENTRE, crown.at(neck_s), quality)
     legs = {side: limb_path(volume, medial, ends.feet[side]) for side in (LEFT, RIGHT)}
-    ankles = {side: _ankle(legs[side], up, height) for side in (LEFT, RIGHT)}
+    ankles = {side: ankle_on_the_path(legs[side], up, height) for side in (LEFT, RIGHT)}
     rays = RayCaster(vertices, triangles)
     hip_level = _hip_level(legs, ankles, up, height, volume.cell)
     between = 0.5 * (ankles[LEFT][1] + ankles[RIGHT][1])
@@ -256,47 +249,6 @@ def _known_sides(known):
             if twin in known:
                 return known[k], known[twin]
     return None
-
-
-def _ankle(leg, up, height):
-    """``(index, point, quality)`` of the ankle.
-
-    The smoothed path turns upright above the joint (it rounds the corner), and the
-    corner where the foot's line meets the shin's lies below it (the foot's line runs
-    low, nearer the sole than the instep); the ankle is halfway between the two. Quality
-    is how clear the corner is: 1 where the shin's and the foot's lines meet at
-    :data:`CLEAR_ANKLE` or more, down to 0.5 where they are nearly one line (no corner)."""
-    upright = leg.tangents @ up > UPRIGHT
-    if not upright.any():
-        raise NotHumanoidError("found no upright leg: the legs do not stand (a sitting or "
-                               "lying pose?)", "leg")
-    ankle_i = int(np.argmax(upright))
-    turn = leg.arc[ankle_i]
-    shin = _line(leg.points[(leg.arc >= turn) & (leg.arc <= turn + SHIN_FIT * height)])
-    foot = _line(leg.points[(leg.arc >= 0.1 * turn) & (leg.arc <= 0.6 * turn)])
-    if shin is None or foot is None or abs(shin[1] @ foot[1]) > 0.9:
-        return ankle_i, leg.points[ankle_i], 0.5
-    corner = _closest_between(shin, foot)
-    bend = abs(shin[1] @ foot[1])
-    quality = 1.0 - 0.5 * float(np.clip((bend - CLEAR_ANKLE) / (0.9 - CLEAR_ANKLE), 0.0, 1.0))
-    return ankle_i, 0.5 * (corner + leg.points[ankle_i]), quality
-
-
-def _line(points):
-    """``(centre, unit direction)`` of the points' best-fitting line, or None."""
-    if len(points) < 3:
-        return None
-    centre = points.mean(axis=0)
-    return centre, np.linalg.svd(points - centre, full_matrices=False)[2][0]
-
-
-def _closest_between(a, b):
-    """The middle of the shortest segment between two (non-parallel) lines."""
-    (p, u), (q, v) = a, b
-    w, uv = p - q, u @ v
-    s = (uv * (v @ w) - (u @ w)) / (1.0 - uv * uv)
-    t = ((v @ w) - uv * (u @ w)) / (1.0 - uv * uv)
-    return 0.5 * ((p + s * u) + (q + t * v))
 
 
 def _hip_level(legs, ankles, up, height, cell):
