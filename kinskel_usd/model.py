@@ -220,12 +220,6 @@ class RigReport:
         return done
 
 
-#: Another mesh's part that takes this share of its weight from one joint follows it alone
-#: (a sword held in a hand: 0.97, its pommel's points 9 % on the forearm); one that blends
-#: more (a hair card hanging from the head down the neck) keeps its blend.
-CARRIED_RIGID = 0.9
-
-
 @dataclass(frozen=True)
 class MeshRig:
     """What :func:`~kinskel_usd.pipeline.rig.rig_mesh` returns (plain data: the USD side
@@ -266,11 +260,12 @@ class MeshRig:
             In the same space and units as the body mesh.
         faces : (face_counts, face_indices), optional
             The points' own polygons (another mesh's): each of its separate parts that
-            holds no joint and takes :data:`CARRIED_RIGID` of its weight from one joint
-            (a sword, an eye) then follows that one alone, as the body's own parts do
-            (:func:`~kinskel_usd.geometry.skinning.parts_follow_one_bone`); points that
-            coincide (split at a UV seam) are one.
+            holds no joint and does not lie along the skin then follows the joint that
+            holds it, where the body comes nearest (a sword, a staff, a shield: see
+            :mod:`~kinskel_usd.geometry.props`); points that coincide (split at a UV seam)
+            are one.
         """
+        from .geometry.props import HoldingBody
         from .geometry.skinning import carried_weights, parts_follow_one_bone
 
         points = np.asarray(points, dtype=np.float64)
@@ -286,8 +281,11 @@ class MeshRig:
             self.surface_weights.weights, self.surface.to_normalised(where),
             len(self.skeleton.names), max_influences=max_influences)
         if vertex is not None:
+            body = HoldingBody(self.surface.to_input_units(self.surface.vertices),
+                               self.surface_weights.indices, self.surface_weights.weights,
+                               len(self.skeleton.names))
             indices, weights = parts_follow_one_bone(where, triangles, indices, weights,
                                                      self.skeleton.bind_transforms, apart=True,
-                                                     dominant=CARRIED_RIGID)
+                                                     body=body)
             indices, weights = indices[vertex], weights[vertex]
         return SkinWeights(indices, weights)

@@ -32,20 +32,24 @@ SAMPLE_SPACING = 0.5
 _STEPS = np.array([d for d in np.ndindex(3, 3, 3) if d > (1, 1, 1)]) - 1  # 13 half-neighbours
 
 
-def surface_samples(vertices, triangles, spacing):
-    """Points on every triangle no farther apart than about ``spacing`` (the vertices too)."""
+def surface_samples(vertices, triangles, spacing, *, labels=None):
+    """Points on every triangle no farther apart than about ``spacing`` (the vertices too);
+    with ``labels`` (one per vertex), also the label of each point (a triangle's first
+    corner's for the points inside it)."""
     corners = vertices[triangles]
     longest = np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2).max(axis=1)
     steps = np.clip(np.ceil(longest / spacing).astype(np.int64), 1, 256)
-    out = [vertices]
+    out, named = [vertices], [labels]
     for k in np.unique(steps[steps > 1]):
         i, j = np.meshgrid(np.arange(k + 1), np.arange(k + 1), indexing="ij")
         keep = i + j <= k
         a, b = i[keep] / k, j[keep] / k
         weights = np.column_stack([1.0 - a - b, a, b])
         out.append(np.einsum("sc,tcd->tsd", weights, corners[steps == k]).reshape(-1, 3))
-    return np.concatenate(out)
-
+        if labels is not None:
+            named.append(np.repeat(labels[triangles[steps == k, 0]], len(a)))
+    points = np.concatenate(out)
+    return points if labels is None else (points, np.concatenate(named))
 
 class BodyVolume:
     """The solid a surface encloses, on a voxel grid.

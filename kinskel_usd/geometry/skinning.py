@@ -10,7 +10,7 @@ from ..skeleton_tree import children_lists
 from .bone_heat import top_influences
 from .closest import CHUNK, SurfaceIndex
 from .rays import RayCaster
-from .surface import mesh_parts
+from .surface import MAIN_BODY, mesh_parts, triangle_areas
 
 
 def _point_segment_distance(points, a, b):
@@ -190,8 +190,41 @@ def _spans(points, frame, rays):
     return min(below, 1.0 - below) >= SPAN_SHARE
 
 
+
+#: Points along a bone tested for lying inside a part (shares of its length).
+ALONG_THE_BONE = np.linspace(0.1, 0.9, 5)
+
+
+def _holds_a_bone(vertices, triangles, lo, hi, bones, joint):
+    """Whether a bone ``joint`` drives runs through the part of ``triangles`` (bounds
+    ``lo``, ``hi``): one of its points inside it, by odd crossings on two of three rays."""
+    driven = bones.drivers == joint
+    starts, ends = bones.starts[driven], bones.ends[driven]
+    points = (starts[:, None] + ALONG_THE_BONE[None, :, None] * (ends - starts)[:, None]).reshape(-1, 3)
+    points = points[((points >= lo) & (points <= hi)).all(axis=1)]
+    if not len(points):
+        return False
+    rays = RayCaster(vertices, triangles)
+    return any(sum(len(rays.crossings(point, axis)[0]) % 2 for axis in np.eye(3)) >= 2
+               for point in points)
+
+
+def _largest_holds(vertices, triangles, parts, indices, weights, joint_count):
+    """The largest part as the body holding the others, where it holds
+    :data:`~kinskel_usd.geometry.surface.MAIN_BODY` of the area; else None (a robot's
+    plates, a mannequin's segments are all the body)."""
+    area = np.bincount(parts[triangles[:, 0]], weights=triangle_areas(vertices, triangles))
+    largest = int(np.argmax(area))
+    if area[largest] < MAIN_BODY * area.sum():
+        return None
+    from .props import HoldingBody  # here: only characters with props need it
+
+    members = np.flatnonzero(parts == largest)
+    return HoldingBody(vertices[members], indices[members], weights[members], joint_count,
+                       members)
+
 def parts_follow_one_bone(vertices, triangles, indices, weights, frames, *, apart=False,
-                          dominant=0.0):
+                          body=None, holding=False, bones=None):
     """Rigid parts move whole: every separate part of the mesh that holds no joint (a
     mannequin's forearm, a robot's shin plate, an eye) takes the one joint that weighs most
     over it; a part that spans a joint (a torso holding the spine, a sleeve over the elbow:
@@ -206,12 +239,19 @@ def parts_follow_one_bone(vertices, triangles, indices, weights, frames, *, apar
     frames : (k, 4, 4) float64 ndarray
         Joint-to-world matrices, +Y along the bone.
     apart : bool
-        The mesh lies apart from the body (another mesh of the character, a sword): one
-        part is a part too, not the whole body.
-    dominant : float
-        Only a part whose heaviest joint holds at least this share of its weight follows
-        it (weights taken from elsewhere: a long hair card over the head and neck keeps
-        its blend).
+        The mesh lies apart from the body (another mesh of the character): one part is a
+        part too, not the whole body.
+    body : HoldingBody, optional
+        The body that holds the parts (:mod:`~kinskel_usd.geometry.props`): each part but
+        the body's own then follows the joint that holds it, where the body comes nearest
+        it (a staff by the hand, not its ends' toe and head), or keeps its blend where it
+        lies along the skin (a hair card).
+    holding : bool
+        The mesh's largest part, where it holds :data:`~kinskel_usd.geometry.surface.MAIN_BODY`
+        of its area (a character modelled with its staff), is the ``body``.
+    bones : Bones, optional
+        With a body: a part that a bone of its heaviest joint runs through is a piece of
+        the body (a head modelled apart from the neck), which that joint moves, not a prop.
 
     Returns
     -------
@@ -230,16 +270,31 @@ def parts_follow_one_bone(vertices, triangles, indices, weights, frames, *, apar
     hi = np.maximum.reduceat(vertices[order], starts, axis=0)
     totals = np.bincount((parts[:, None] * len(joints) + indices).ravel(), weights.ravel(),
                          minlength=count * len(joints)).reshape(count, len(joints))
+    follow = np.argmax(totals, axis=1)
     holds = ((joints[None] >= lo[:, None]) & (joints[None] <= hi[:, None])).all(axis=2)
-    rigid = totals.max(axis=1) >= dominant * np.maximum(totals.sum(axis=1), 1e-300)
+    rigid = np.ones(count, dtype=bool)
     triangle_part = parts[triangles[:, 0]]
-    for part in np.flatnonzero(holds.any(axis=1) & rigid):
+    for part in np.flatnonzero(holds.any(axis=1)):
         rays = RayCaster(vertices, triangles[triangle_part == part])
         members = vertices[parts == part]
         rigid[part] = not any(_spans(members, frames[j], rays) for j in np.flatnonzero(holds[part]))
+    if holding and body is None:
+        body = _largest_holds(vertices, triangles, parts, indices, weights, len(joints))
+    if body is not None:
+        own = parts[body.members[0]] if body.members is not None else -1
+        props = np.flatnonzero(rigid & (np.arange(count) != own))
+        if bones is not None and len(props):
+            pieces = [part for part in props if _holds_a_bone(
+                vertices, triangles[triangle_part == part], lo[part], hi[part],
+                bones, follow[part])]
+            props = np.setdiff1d(props, pieces)
+        if len(props):
+            held = body.holders(vertices, triangles, parts, props)
+            rigid[props[held < 0]] = False
+            follow[props[held >= 0]] = held[held >= 0]
     follows = rigid[parts]
     indices, weights = indices.copy(), weights.copy()
-    indices[follows] = np.argmax(totals, axis=1)[parts[follows], None]
+    indices[follows] = follow[parts[follows], None]
     weights[follows] = 0.0
     weights[follows, 0] = 1.0
     return indices, weights

@@ -16,7 +16,7 @@ from .. import naming
 from ..errors import BadInputError, NotHumanoidError
 from ..geometry.clicking import markers_seen_from
 from ..geometry.proposal import PROPOSED, propose_joints
-from ..geometry.surface import capped, main_part, triangle_areas
+from ..geometry.surface import capped, main_part, triangle_areas, used_vertices
 from ..model import AUTO, MIN_MARKERS, Markers
 
 #: The proposed joints' names (CMU / MakeHuman), in :data:`~kinskel_usd.geometry.proposal.PROPOSED` order.
@@ -112,9 +112,13 @@ def _attempt(mesh, surface, triangles, up, known, missing, options):
     """``(proposal, clicked, lost, failed)``: joints proposed inside the surface's
     ``triangles``, the missing ones marked on them as seen from the front, the names of
     those not found; or ``failed``, the NotHumanoidError saying what was not found."""
+    # the vertices those triangles use only (a staff left out stands taller than the body),
     # the body's holes capped (an open crown lets the outside into its solid), the largest
     # part's only: other parts are a character's own pieces (a robot's plates)
-    body = capped(surface.vertices, triangles, largest_part_only=True)
+    used = used_vertices(triangles, len(surface.vertices))
+    number = np.zeros(len(surface.vertices), dtype=np.int64)
+    number[used] = np.arange(len(used))
+    body = capped(surface.vertices[used], number[triangles], largest_part_only=True)
     try:
         proposal = propose_joints(*body, up, front=options.front, known=known)
     except NotHumanoidError as error:

@@ -229,10 +229,11 @@ def weights(surface, contracted, joints, joint_frames_, surface_heat, *, options
     elif unseen > 0.25 * len(surface.vertices):
         warnings.warn(f"{unseen} vertices see no bone through the body; they follow the nearest")
     indices, values = parts_follow_one_bone(surface.vertices, surface.triangles, indices, values,
-                                            joint_frames_)
+                                            joint_frames_, holding=True, bones=bones)
     if progress:
         progress(1, 1, f"{options.weights} skin weights")
     return SkinWeights(indices, values)
+
 
 
 def leaf_lengths(vertices, labels, frames, parents):

@@ -8,7 +8,7 @@ import trimesh
 
 import kinskel_usd
 from kinskel_usd.errors import NotHumanoidError
-from kinskel_usd.geometry.surface import main_part
+from kinskel_usd.geometry.surface import main_part, mesh_parts
 from kinskel_usd.model import Markers, PolygonMesh
 from kinskel_usd.options import RigOptions
 from kinskel_usd.pipeline.rig import rig_mesh
@@ -32,8 +32,10 @@ def _bar(start, end, width):
 
 def _holding(name, prop):
     """The MakeHuman body ``name`` with a prop: ``"sword down"`` (along the leg, past the
-    knee), ``"sword forward"`` (held out in front) in the right hand, or ``"shield"`` (a disc
-    on the outside of the left forearm); with the body's truth and the prop's first point."""
+    knee), ``"sword forward"`` (held out in front) or ``"staff"`` (from the floor to over the
+    head, its eight corners by the right foot and over the head) in the right hand, or
+    ``"shield"`` (a disc on the outside of the left forearm); with the body's truth and the
+    prop's first point."""
     points, triangles, truth, _ = body(name)
     height = np.ptp(points[:, 1])
     hand, elbow = truth["RightHand"], truth["RightForeArm"]
@@ -44,6 +46,11 @@ def _holding(name, prop):
     elif prop == "sword forward":
         part = _bar(grip - np.array([0.0, 0.0, 0.05]) * height,
                     grip + np.array([0.0, 0.05, 0.5]) * height, 0.02 * height)
+    elif prop == "staff":
+        floor = points[:, 1].min()
+        part = _bar(np.array([grip[0] - 0.02 * height, floor, grip[2] + 0.08 * height]),
+                    np.array([grip[0] + 0.01 * height, floor + 1.1 * height,
+                              grip[2] - 0.04 * height]), 0.025 * height)
     else:
         part = trimesh.creation.cylinder(radius=0.15 * height, height=0.02 * height)
         part.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0]))
@@ -74,12 +81,14 @@ def bare():
 
 @pytest.mark.parametrize("prop, holder", [("sword down", "RightHand"),
                                           ("sword forward", "RightHand"),
-                                          ("shield", "LeftHand")])
+                                          ("staff", "RightHand"), ("shield", "LeftHand")])
 def test_a_character_holding_a_prop_is_rigged_as_the_bare_body(bare, prop, holder):
     """Measured: every joint 0.00 % of the height from the bare body's, the prop wholly on
     the hand that holds it. Before, each was refused: the sword's tip or the shield's rim
     was taken for a hand ("cannot propose markers for LeftArm, LeftForeArm, LeftHand,
-    RightArm, …: not found on the mesh")."""
+    RightArm, …: not found on the mesh"); and the staff, rigged from clicks, followed the
+    right toe (its corners' bone heat), proposed on the body with the staff's vertices in
+    its height, 0.63 % off."""
     points, triangles, truth, first = _holding("mh_base_neutral", prop)
     rig, said = _rig(points, triangles)
     height = np.ptp(points[:, 1])
@@ -169,9 +178,12 @@ def test_a_sword_of_its_own_moves_with_the_hand_and_a_shirt_of_its_own_stays_smo
     assert np.mean(heaviest < 0.95) > 0.2, np.mean(heaviest < 0.95)  # blended, not rigid
 
 
-def test_a_hair_card_on_the_scalp_follows_the_head_and_a_long_one_keeps_its_blend():
-    """Cards as another mesh: one on the back of the head takes the head alone; one hanging
-    from the crown down the neck to the shoulders blends as the skin beneath it does."""
+def test_hair_cards_along_the_skin_keep_its_blend_and_a_staff_of_its_own_follows_the_hand():
+    """Other meshes: cards lying along the skin (on the back of the head; from the crown
+    down the neck) blend as the skin beneath them does (before, the long one had followed
+    its heaviest joint alone, the neck, tearing from the scalp as the head turned); a staff
+    from the floor to over the head, whose corners' closest skin is a toe's and the head's,
+    follows the hand that holds it."""
     from realdata import clicked_markers
 
     points, triangles, truth, front = body("mh_base_neutral")
@@ -198,8 +210,44 @@ def test_a_hair_card_on_the_scalp_follows_the_head_and_a_long_one_keeps_its_blen
     names = list(rig.skeleton.names)
     short, faces = card(head[1] + 0.09 * height, head[1] + 0.04 * height)
     weights = rig.carried_weights(short, faces=faces)
-    assert (weights.indices[:, 0] == names.index("Head")).all() and (weights.weights[:, 0] == 1).all()
+    assert (weights.indices[:, 0] == names.index("Head")).all()
+    assert weights.weights[:, 0].min() < 1.0  # blended, not made rigid
     long, faces = card(head[1] + 0.08 * height, truth["Spine1"][1])
     weights = rig.carried_weights(long, faces=faces)
     assert len(set(weights.indices[weights.weights > 0.05].tolist())) >= 2, weights
     assert weights.weights.max(axis=1).min() < 0.95
+    armed, armed_faces, _, first = _holding("mh_base_neutral", "staff")
+    staff = armed_faces[len(triangles):] - first
+    weights = rig.carried_weights(armed[first:], faces=(np.full(len(staff), 3), staff.ravel()))
+    assert (weights.indices[:, 0] == names.index("RightHand")).all()
+    assert (weights.weights[:, 0] == 1.0).all()
+
+
+def test_a_head_modelled_apart_from_the_neck_is_a_piece_of_the_body_not_a_prop():
+    """A head as a part of its own (cut at the head joint, sunk 0.5 % of the height into
+    the neck, as kitbashed heads are): the head's bone runs through it, so it moves with
+    the head joint alone, as it did before props were told from pieces. Taken for a prop,
+    the skin nearest it, the neck's, would have held it (or, lying along that skin, it
+    would have kept a blend of 11 % neck)."""
+    from realdata import clicked_markers
+
+    points, triangles, truth, front = body("mh_base_neutral")
+    height = np.ptp(points[:, 1])
+    above = points[triangles].mean(axis=1)[:, 1] > truth["Head"][1]
+    head = triangles[above]
+    used = np.unique(head)
+    number = np.full(len(points), -1)
+    number[used] = np.arange(len(used)) + len(points)
+    moved = points[used] - [0.0, 0.005 * height, 0.0]
+    pieces = np.vstack([points, moved]), np.vstack([triangles[~above], number[head]])
+    markers = clicked_markers(points, triangles, truth, front)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rig = rig_mesh(_mesh(*pieces), Markers(tuple(markers), np.array(list(markers.values()))),
+                       options=RigOptions(spine="back"))
+    part = mesh_parts(*pieces)
+    skull = part == np.bincount(part[len(points):]).argmax()  # the cut leaves some crumbs
+    weights = rig.weights
+    on_head = ((weights.indices[skull, 0] == rig.skeleton.names.index("Head"))
+               & (weights.weights[skull, 0] == 1.0))
+    assert on_head.mean() >= 0.99 and skull.sum() > 2000, on_head.mean()  # measured 0.997
