@@ -212,28 +212,30 @@ def heat(surface, *, options):
 
 
 def weights(surface, contracted, joints, joint_frames_, surface_heat, *, options, progress=None):
-    """Skin weights per surface vertex: bone heat, or every vertex on its nearest bone."""
+    """Skin weights per surface vertex: bone heat, or every vertex on its nearest bone; a
+    separate part that holds no joint follows one bone either way."""
     if progress:
         progress(0, 1, f"{options.weights} skin weights")
     lengths = leaf_lengths(surface.vertices, joints.labels, joint_frames_, joints.parents)
+    bones = skeleton_bones(joint_frames_, joints.parents, lengths)
     if options.weights == "rigid":
         driver = rigid_weights(contracted.vertices, joints.labels, joint_frames_, joints.parents,
                                leaf_length=float(np.median(lengths)))
-        return SkinWeights(driver[:, None], np.ones((len(driver), 1)))
-    bones = skeleton_bones(joint_frames_, joints.parents, lengths)
-    indices, values, unseen = bone_heat_weights(surface.vertices, surface.triangles, bones,
-                                                len(joints.parents), heat=surface_heat,
-                                                max_influences=options.max_influences)
-    if surface_heat.inside is None:
-        warnings.warn("the mesh is not closed: bone heat treats every bone as visible")
-    elif unseen > 0.25 * len(surface.vertices):
-        warnings.warn(f"{unseen} vertices see no bone through the body; they follow the nearest")
+        indices, values = driver[:, None], np.ones((len(driver), 1))
+    else:
+        indices, values, unseen = bone_heat_weights(surface.vertices, surface.triangles, bones,
+                                                    len(joints.parents), heat=surface_heat,
+                                                    max_influences=options.max_influences)
+        if surface_heat.inside is None:
+            warnings.warn("the mesh is not closed: bone heat treats every bone as visible")
+        elif unseen > 0.25 * len(surface.vertices):
+            warnings.warn(f"{unseen} vertices see no bone through the body; they follow the "
+                          "nearest")
     indices, values = parts_follow_one_bone(surface.vertices, surface.triangles, indices, values,
                                             joint_frames_, holding=True, bones=bones)
     if progress:
         progress(1, 1, f"{options.weights} skin weights")
     return SkinWeights(indices, values)
-
 
 
 def leaf_lengths(vertices, labels, frames, parents):

@@ -251,3 +251,19 @@ def test_a_head_modelled_apart_from_the_neck_is_a_piece_of_the_body_not_a_prop()
     on_head = ((weights.indices[skull, 0] == rig.skeleton.names.index("Head"))
                & (weights.weights[skull, 0] == 1.0))
     assert on_head.mean() >= 0.99 and skull.sum() > 2000, on_head.mean()  # measured 0.997
+
+
+def test_rigid_weights_keep_a_prop_whole_on_the_hand():
+    """``--weights rigid`` puts every point on its nearest bone; the staff's would have
+    been split between the right toe and the head (each corner its own), now the whole
+    staff is on the hand, as with bone heat."""
+    from realdata import clicked_markers
+
+    armed, faces, truth, first = _holding("mh_base_neutral", "staff")
+    points, triangles, _, front = body("mh_base_neutral")
+    markers = clicked_markers(points, triangles, truth, front)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rig = rig_mesh(_mesh(armed, faces), Markers(tuple(markers), np.array(list(markers.values()))),
+                       options=RigOptions(spine="back", weights="rigid"))
+    assert (rig.weights.indices[first:, 0] == rig.skeleton.names.index("RightHand")).all()
