@@ -10,7 +10,7 @@ from ..skeleton_tree import children_lists
 from .bone_heat import top_influences
 from .closest import CHUNK, SurfaceIndex
 from .rays import RayCaster
-from .surface import MAIN_BODY, mesh_parts, triangle_areas
+from .surface import MAIN_BODY, edge_uses, mesh_parts, triangle_areas
 
 
 def _point_segment_distance(points, a, b):
@@ -242,10 +242,11 @@ def parts_follow_one_bone(vertices, triangles, indices, weights, frames, *, apar
         The mesh lies apart from the body (another mesh of the character): one part is a
         part too, not the whole body.
     body : HoldingBody, optional
-        The body that holds the parts (:mod:`~kinskel_usd.geometry.props`): each part but
-        the body's own then follows the joint that holds it, where the body comes nearest
-        it (a staff by the hand, not its ends' toe and head), or keeps its blend where it
-        lies along the skin (a hair card).
+        The body that holds the parts (:mod:`~kinskel_usd.geometry.props`): each closed part
+        but the body's own then follows the joint that holds it, where the body comes
+        nearest it (a staff by the hand, not its ends' toe and head), or keeps its blend
+        where it lies along the skin (an eye); with ``apart``, open ones (a hair card, a
+        garment's panel) keep their blend too.
     holding : bool
         The mesh's largest part, where it holds :data:`~kinskel_usd.geometry.surface.MAIN_BODY`
         of its area (a character modelled with its staff), is the ``body``.
@@ -282,7 +283,12 @@ def parts_follow_one_bone(vertices, triangles, indices, weights, frames, *, apar
         body = _largest_holds(vertices, triangles, parts, indices, weights, len(joints))
     if body is not None:
         own = parts[body.members[0]] if body.members is not None else -1
-        props = np.flatnonzero(rigid & (np.arange(count) != own))
+        edges, uses = edge_uses(triangles)
+        closed = np.ones(count, dtype=bool)
+        closed[parts[edges[uses != 2, 0]]] = False
+        if apart:  # an open sheet of another mesh (a hair card, a garment's panel) blends
+            rigid &= closed
+        props = np.flatnonzero(rigid & closed & (np.arange(count) != own))
         if bones is not None and len(props):
             pieces = [part for part in props if _holds_a_bone(
                 vertices, triangles[triangle_part == part], lo[part], hi[part],

@@ -183,7 +183,8 @@ def test_hair_cards_along_the_skin_keep_its_blend_and_a_staff_of_its_own_follows
     down the neck) blend as the skin beneath them does (before, the long one had followed
     its heaviest joint alone, the neck, tearing from the scalp as the head turned); a staff
     from the floor to over the head, whose corners' closest skin is a toe's and the head's,
-    follows the hand that holds it."""
+    follows the hand that holds it; an open sheet hanging 6 % of the height off the back
+    (a loose garment's panel) blends too, where as a prop it would have been made rigid."""
     from realdata import clicked_markers
 
     points, triangles, truth, front = body("mh_base_neutral")
@@ -196,13 +197,13 @@ def test_hair_cards_along_the_skin_keep_its_blend_and_a_staff_of_its_own_follows
     height = np.ptp(points[:, 1])
     head = truth["Head"]
 
-    def card(top, bottom, rows=8):
-        """A strip 6 % of the height wide down the back of the body, 0.5 % off its skin."""
+    def card(top, bottom, rows=8, off=0.005):
+        """A strip 6 % of the height wide down the back of the body, ``off`` its skin."""
         near = np.abs(points[:, 0] - head[0]) < 0.03 * height
         strip = []
         for y in np.linspace(top, bottom, rows):
             level = near & (np.abs(points[:, 1] - y) < 0.01 * height)
-            z = points[level, 2].min() - 0.005 * height
+            z = points[level, 2].min() - off * height
             strip += [[head[0] - 0.03 * height, y, z], [head[0] + 0.03 * height, y, z]]
         quads = [[2 * k, 2 * k + 1, 2 * k + 3, 2 * k + 2] for k in range(rows - 1)]
         return np.array(strip), (np.full(rows - 1, 4), np.array(quads).ravel())
@@ -216,6 +217,10 @@ def test_hair_cards_along_the_skin_keep_its_blend_and_a_staff_of_its_own_follows
     weights = rig.carried_weights(long, faces=faces)
     assert len(set(weights.indices[weights.weights > 0.05].tolist())) >= 2, weights
     assert weights.weights.max(axis=1).min() < 0.95
+    # an open sheet blends however far off the skin it hangs (a loose garment's panel)
+    loose, faces = card(truth["Neck"][1], truth["Spine"][1], off=0.06)
+    weights = rig.carried_weights(loose, faces=faces)
+    assert len(set(weights.indices[weights.weights > 0.05].tolist())) >= 2, weights
     armed, armed_faces, _, first = _holding("mh_base_neutral", "staff")
     staff = armed_faces[len(triangles):] - first
     weights = rig.carried_weights(armed[first:], faces=(np.full(len(staff), 3), staff.ravel()))
