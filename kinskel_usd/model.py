@@ -273,9 +273,13 @@ class MeshRig:
         if faces is not None and len(faces[1]):
             from .geometry.surface import prepare_surface
 
-            own = prepare_surface(points, *faces)
-            where, vertex = own.vertices * own.scale + own.centre, own.point_vertex
-            triangles = own.triangles
+            try:
+                own = prepare_surface(points, *faces)
+            except BadInputError:  # no area to tell parts by (a placeholder): points alone
+                own = None
+            if own is not None:
+                where, vertex = own.vertices * own.scale + own.centre, own.point_vertex
+                triangles = own.triangles
         indices, weights = carried_weights(
             self.surface.vertices, self.surface.triangles, self.surface_weights.indices,
             self.surface_weights.weights, self.surface.to_normalised(where),

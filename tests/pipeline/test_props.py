@@ -272,3 +272,19 @@ def test_rigid_weights_keep_a_prop_whole_on_the_hand():
         rig = rig_mesh(_mesh(armed, faces), Markers(tuple(markers), np.array(list(markers.values()))),
                        options=RigOptions(spine="back", weights="rigid"))
     assert (rig.weights.indices[first:, 0] == rig.skeleton.names.index("RightHand")).all()
+
+
+def test_another_mesh_with_no_area_takes_its_points_closest_weights():
+    """A placeholder mesh (every face degenerate, or all points in one place) under the
+    character: weighted by its points as before, not refused for having no parts."""
+    from realdata import clicked_markers
+
+    points, triangles, truth, front = body("mh_base_neutral")
+    markers = clicked_markers(points, triangles, truth, front)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rig = rig_mesh(_mesh(points, triangles),
+                       Markers(tuple(markers), np.array(list(markers.values()))))
+    flat = np.repeat(truth["Head"][None], 3, axis=0)
+    weights = rig.carried_weights(flat, faces=(np.array([3]), np.array([0, 1, 2])))
+    assert weights.indices.shape[0] == 3 and np.allclose(weights.weights.sum(axis=1), 1.0)
