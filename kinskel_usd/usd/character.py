@@ -34,19 +34,31 @@ def _character(stage, body):
     for prim in meshes(stage):
         if prim.GetPath() == body.GetPath():
             continue
-        if prim.GetPath().HasPrefix(root) and not prim.IsInstanceProxy():
+        if prim.GetPath().HasPrefix(root) and not prim.IsInstanceProxy() and not _empty(prim):
             others.append(prim)
         else:
             skipped.append(prim)
     return root, others, skipped
 
 
+def _empty(prim):
+    """Whether a mesh has no points or no faces (a placeholder): nothing to bind."""
+    mesh, time = UsdGeom.Mesh(prim), sampled_at(prim)
+    points, counts = mesh.GetPointsAttr().Get(time), mesh.GetFaceVertexCountsAttr().Get(time)
+    return not points or not counts
+
+
 def character_meshes(stage, body):
     """``(others, skipped)``: the meshes bound with ``body`` and those left unbound (warned:
-    outside the SkelRoot, or inside an instance under it, whose meshes are read-only)."""
+    outside the SkelRoot, inside an instance under it, whose meshes are read-only, or with
+    nothing to bind, no points or no faces)."""
     root, others, skipped = _character(stage, body)
-    inside = [p for p in skipped if p.GetPath().HasPrefix(root)]
+    empty = [p for p in skipped if p.GetPath().HasPrefix(root) and _empty(p)]
+    inside = [p for p in skipped if p.GetPath().HasPrefix(root) and p not in empty]
     outside = [p for p in skipped if not p.GetPath().HasPrefix(root)]
+    if empty:
+        warnings.warn(f"{len(empty)} mesh(es) under the SkelRoot <{root}> with no points or "
+                      f"no faces left unbound: {_some(empty)}")
     if outside:
         warnings.warn(f"{len(outside)} mesh(es) not under the SkelRoot <{root}> "
                       f"of the body left unbound: {_some(outside)}")

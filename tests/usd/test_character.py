@@ -454,3 +454,29 @@ def test_markers_kept_beside_a_named_body_are_still_its_own(tmp_path):
 
     before = Usd.Stage.Open(str(tmp_path / "beside.usda"))  # what `preview --mesh` draws
     assert sorted(skeleton_or_markers(before, "/Char")[0]) == sorted(markers.names)
+
+
+def test_a_placeholder_mesh_under_the_root_is_left_unbound_or_bound_by_its_points(tmp_path):
+    """An empty mesh (no points, no faces) under the character is left unbound with a
+    warning naming it, and one of degenerate faces is bound by its points; the rig had
+    stopped on the empty one ("mesh </Char/Empty> has no points")."""
+    body, markers, _ = sample_humanoid()
+    stage = Usd.Stage.CreateInMemory()
+    build_asset(stage, "Char", [MeshPart("Body", body)], markers, up_axis="Y", meters_per_unit=1)
+    empty = UsdGeom.Mesh.Define(stage, "/Char/Empty")
+    empty.CreatePointsAttr([])
+    empty.CreateFaceVertexCountsAttr([])
+    empty.CreateFaceVertexIndicesAttr([])
+    flat = UsdGeom.Mesh.Define(stage, "/Char/Flat")
+    flat.CreatePointsAttr([(0.0, 1.0, 0.0)] * 3)
+    flat.CreateFaceVertexCountsAttr([3])
+    flat.CreateFaceVertexIndicesAttr([0, 1, 2])
+    with pytest.warns(UserWarning) as caught:
+        kinskel_usd.rig(stage)
+    said = [str(w.message) for w in caught]
+    assert any("no points or no faces left unbound: </Char/Empty>" in m for m in said), said
+    assert not stage.GetPrimAtPath("/Char/Empty").HasAPI(UsdSkel.BindingAPI)
+    assert stage.GetPrimAtPath("/Char/Flat").HasAPI(UsdSkel.BindingAPI)
+    path = tmp_path / "placeholders.usda"
+    stage.GetRootLayer().Export(str(path))
+    assert_valid_usdskel(path)
