@@ -98,3 +98,25 @@ def _runs_outward(order, positions, anchor):
     """Whether each joint of a limb, in order, lies farther from the trunk than the last."""
     distance = [float(np.linalg.norm(positions[j] - anchor)) for j in order]
     return all(b > a for a, b in zip(distance, distance[1:]))
+
+
+def unnamed_roles(roles, positions, links, vertices, axes):
+    """``roles`` with those of the joints whose names say nothing (``Hüfte``, ``Knie.L``
+    among standard names) taken from where they are (:func:`humanoid_roles`), when that
+    puts every named joint where its name does (their sides all as named or all mirrored,
+    and an unnamed joint's side as its name says, if it says one); else ``roles`` as they
+    are, so that extra joints (a tail, an eye) hang from the tree by contact."""
+    guessed, _ = humanoid_roles(positions, links, vertices, axes)
+    if guessed is None:
+        return roles
+    named = np.array([r is not None for r in roles.roles])
+    if any(guessed.roles[j] != roles.roles[j] for j in np.flatnonzero(named)):
+        return roles
+    for flip in (1, -1):
+        sides = np.where(named, roles.sides, flip * guessed.sides).astype(np.int8)
+        said = ~named & (roles.sides != CENTRE)
+        if (sides[named] == flip * guessed.sides[named]).all() and (
+                sides[said] == roles.sides[said]).all():
+            return JointRoles(tuple(r if r is not None else g
+                                    for r, g in zip(roles.roles, guessed.roles)), sides)
+    return roles

@@ -51,7 +51,7 @@ from ..geometry.correspondence import TRUNK_DEPTHS, place_joints
 from ..geometry.frames import joint_frames
 from ..geometry.humanoid_tree import (attach_unplaced, crossed_sides, named_link_gaps,
                                       named_parents, tree_faults)
-from ..geometry.humanoid_roles import humanoid_roles
+from ..geometry.humanoid_roles import humanoid_roles, unnamed_roles
 from ..geometry.inside import InsideGrid
 from ..geometry.skeleton_graph import (cluster_links, connect_components, joint_clusters,
                                        joint_tree, root_joint)
@@ -157,6 +157,8 @@ def tree(mesh, surface, contracted, placement, markers, roles, *, options):
     links = cluster_links(surface.triangles, labels, len(roles))
     positions, names = placement.positions, markers.names
     inferred = len(roles) >= MIN_INFERRED and all(r is None for r in roles.roles)
+    if len(roles) >= MIN_INFERRED and not inferred and None in roles.roles:
+        roles = unnamed_roles(roles, positions, links, surface.vertices, placement.axes)
     if inferred:
         roles, unplaced = humanoid_roles(positions, links, surface.vertices, placement.axes)
         if roles is None:

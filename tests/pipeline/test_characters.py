@@ -151,6 +151,42 @@ def test_unnamed_markers_get_the_joint_frames_named_ones_do(which):
     assert min(fronts.values()) > 0.9, fronts
 
 
+@pytest.mark.parametrize("which", ["quaternius_male", "skirt", "mh_base_neutral"])
+@pytest.mark.parametrize("unknown", [{"Hips": "Hüfte", "LeftLeg": "Knie.L"},
+                                     {"Spine1": "chest_C", "RightForeArm": "elbow_R",
+                                      "LeftToeBase": "zeh_l"}])
+def test_a_few_names_kinskel_does_not_know_among_known_ones_take_their_places(which, unknown):
+    """Among standard names, the markers with names kinskel does not know take the roles
+    the body gives them where that puts every named marker where its name does. The
+    MakeHuman base with its hips called "Hüfte" and its left knee "Knie.L" had been rigged
+    from its spine, the hips hung from the left thigh and the knee from the foot, with a
+    warning only."""
+    *mesh, truth = _subject(which)
+    names = [unknown.get(n, n) for n in truth]
+    parents, error, caught = _rig(*mesh, truth, names)
+    assert parents == CMU_PARENTS, parents
+
+
+def test_an_extra_marker_with_a_name_kinskel_does_not_know_still_hangs_by_contact():
+    """A twentieth marker (a tail under the hips' back) does not fit a humanoid's joints:
+    the named ones keep their tree and the tail hangs from the joint its cluster touches."""
+    *mesh, truth = _subject("mh_base_neutral")
+    points = mesh[0]
+    height = np.ptp(points[:, 1])
+    behind = points[np.abs(points[:, 1] - (truth["Hips"][1] - 0.03 * height)) < 0.01 * height]
+    tail = behind[np.argmin(behind[:, 2])] + [0.0, 0.0, 0.01 * height]
+    result, back, _ = _rigged(*mesh, truth)
+    clicked = markers_seen_from(FRONT, points, triangulate(*mesh[1:])[0], truth)
+    given = Markers(tuple(clicked) + ("Tail",), np.vstack([np.array(list(clicked.values())), tail]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = rig_mesh(PolygonMesh(*mesh, name="character"), given)
+    names = result.marker_names
+    parents = {names[j]: (names[p] if p >= 0 else None) for j, p in enumerate(result.skeleton.parents)}
+    assert {n: parents[n] for n in CMU_PARENTS} == CMU_PARENTS
+    assert parents["Tail"] in ("Hips", "Spine", "LeftUpLeg", "RightUpLeg"), parents["Tail"]
+
+
 @pytest.mark.parametrize("which", ["robot_expressive", "mannequin"])
 def test_unknown_names_on_separate_parts_are_an_error_naming_the_joints(which):
     *mesh, truth = _subject(which)
