@@ -44,9 +44,7 @@ def humanoid_roles(positions, links, vertices, axes):
     """
     k = len(positions)
     height_of = positions @ axes.up
-    span = float(np.ptp(vertices @ axes.up))
-    across = vertices @ axes.left
-    lateral = positions @ axes.left - (across.min() + across.max()) / 2
+    lateral, span = midline_offsets(positions, vertices, axes)
     centre = np.abs(lateral) < MIDLINE * span
     trunk = sorted(np.flatnonzero(centre), key=lambda j: height_of[j])
     if len(trunk) < 2:
@@ -83,6 +81,14 @@ def humanoid_roles(positions, links, vertices, axes):
         return None, sorted(set(unplaced))
     return JointRoles(tuple(roles), sides), []
 
+
+
+def midline_offsets(positions, vertices, axes):
+    """``(offsets, height)``: how far each position lies left of the body's left-right
+    middle (the middle of its extent along ``axes.left``), and the body's height."""
+    across = vertices @ axes.left
+    return (positions @ axes.left - (across.min() + across.max()) / 2,
+            float(np.ptp(vertices @ axes.up)))
 
 def _contact_graph(positions, links, allowed):
     """Touching clusters among ``allowed`` joints, weighted by the distance between them."""

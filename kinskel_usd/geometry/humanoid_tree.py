@@ -85,9 +85,10 @@ def named_parents(roles, positions, up):
     return parents, root
 
 
-def attach_unplaced(parents, placed, positions, links, roles, names=None):
+def attach_unplaced(parents, placed, positions, links, roles, names=None, midline=None):
     """Hang every joint not yet in the tree from the joint in it that its cluster touches
-    nearest (Prim's algorithm from the placed joints), never across sides.
+    nearest (Prim's algorithm from the placed joints), never across sides, and a joint on
+    the midline whose role is unknown (a tail) from the trunk's.
 
     Joints whose clusters touch nothing in the tree (separate parts) take the nearest joint
     in it, with a warning naming both.
@@ -103,10 +104,15 @@ def attach_unplaced(parents, placed, positions, links, roles, names=None):
     roles : JointRoles
     names : sequence of str, optional
         For warnings.
+    midline : (k,) bool ndarray, optional
+        Joints that lie on the body's midline.
     """
     parents, placed = parents.copy(), placed.copy()
     distance = np.linalg.norm(positions[:, None] - positions[None], axis=2)
     crosses = (roles.sides[:, None] * roles.sides[None]) < 0
+    if midline is not None:  # an unknown joint on the midline hangs from the trunk
+        unknown = np.array([r is None for r in roles.roles]) & midline
+        crosses |= unknown[:, None] & (roles.sides[None] != CENTRE)
     while not placed.all():
         allowed = placed[None, :] & ~placed[:, None] & ~crosses
         touching = np.where(allowed & links, distance, np.inf)

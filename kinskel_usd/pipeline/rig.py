@@ -51,7 +51,7 @@ from ..geometry.correspondence import TRUNK_DEPTHS, place_joints
 from ..geometry.frames import joint_frames
 from ..geometry.humanoid_tree import (attach_unplaced, crossed_sides, named_link_gaps,
                                       named_parents, tree_faults)
-from ..geometry.humanoid_roles import humanoid_roles, unnamed_roles
+from ..geometry.humanoid_roles import MIDLINE, humanoid_roles, midline_offsets, unnamed_roles
 from ..geometry.inside import InsideGrid
 from ..geometry.skeleton_graph import (cluster_links, connect_components, joint_clusters,
                                        joint_tree, root_joint)
@@ -174,7 +174,9 @@ def tree(mesh, surface, contracted, placement, markers, roles, *, options):
     else:
         placed = parents >= 0
         placed[root] = True
-        parents = attach_unplaced(parents, placed, positions, links, roles, names)
+        lateral, height = midline_offsets(positions, surface.vertices, placement.axes)
+        parents = attach_unplaced(parents, placed, positions, links, roles, names,
+                                  midline=np.abs(lateral) < MIDLINE * height)
         named = np.array([r is not None for r in roles.roles])
         for child, parent, gap in named_link_gaps(surface.vertices, labels, links, positions,
                                                   parents, named):

@@ -169,7 +169,8 @@ def test_a_few_names_kinskel_does_not_know_among_known_ones_take_their_places(wh
 
 def test_an_extra_marker_with_a_name_kinskel_does_not_know_still_hangs_by_contact():
     """A twentieth marker (a tail under the hips' back) does not fit a humanoid's joints:
-    the named ones keep their tree and the tail hangs from the joint its cluster touches."""
+    the named ones keep their tree and the tail, on the midline, hangs from the trunk joint
+    its cluster touches (it had hung from the right thigh, which its cluster touches too)."""
     *mesh, truth = _subject("mh_base_neutral")
     points = mesh[0]
     height = np.ptp(points[:, 1])
@@ -184,7 +185,7 @@ def test_an_extra_marker_with_a_name_kinskel_does_not_know_still_hangs_by_contac
     names = result.marker_names
     parents = {names[j]: (names[p] if p >= 0 else None) for j, p in enumerate(result.skeleton.parents)}
     assert {n: parents[n] for n in CMU_PARENTS} == CMU_PARENTS
-    assert parents["Tail"] in ("Hips", "Spine", "LeftUpLeg", "RightUpLeg"), parents["Tail"]
+    assert parents["Tail"] in ("Hips", "Spine"), parents["Tail"]  # it had hung from a thigh
 
 
 @pytest.mark.parametrize("which", ["robot_expressive", "mannequin"])
@@ -213,3 +214,18 @@ def test_each_rigid_segment_follows_one_bone_and_the_torso_bends():
     single = [d for k, d in enumerate(drivers) if k != torso and len(d) == 1]
     # upper arms, forearms, hands, thighs, shins, feet: one bone each (toes may span theirs)
     assert len(single) >= 12, drivers
+
+
+def test_an_unnamed_marker_on_the_midline_hangs_from_the_trunk_not_a_limb(monkeypatch):
+    """Where the body cannot give the unnamed markers roles (here made to decline), the
+    tree hangs them by contact, and one on the midline ("Hüfte") from a trunk joint: it had
+    hung from the left thigh, the body's hips following the left leg."""
+    import kinskel_usd.pipeline.rig as rig_module
+
+    monkeypatch.setattr(rig_module, "unnamed_roles", lambda roles, *rest: roles)
+    *mesh, truth = _subject("mh_base_neutral")
+    names = [{"Hips": "Hüfte", "LeftLeg": "Knie.L"}.get(n, n) for n in truth]
+    result, back, _ = _rigged(*mesh, truth, names)
+    given = result.marker_names
+    parents = {given[j]: (given[p] if p >= 0 else None) for j, p in enumerate(result.skeleton.parents)}
+    assert parents["Hüfte"] in ("Spine", "Spine1"), parents
