@@ -51,6 +51,7 @@ def surface_samples(vertices, triangles, spacing, *, labels=None):
     points = np.concatenate(out)
     return points if labels is None else (points, np.concatenate(named))
 
+
 class BodyVolume:
     """The solid a surface encloses, on a voxel grid.
 

@@ -82,13 +82,13 @@ def humanoid_roles(positions, links, vertices, axes):
     return JointRoles(tuple(roles), sides), []
 
 
-
 def midline_offsets(positions, vertices, axes):
     """``(offsets, height)``: how far each position lies left of the body's left-right
     middle (the middle of its extent along ``axes.left``), and the body's height."""
     across = vertices @ axes.left
     return (positions @ axes.left - (across.min() + across.max()) / 2,
             float(np.ptp(vertices @ axes.up)))
+
 
 def _contact_graph(positions, links, allowed):
     """Touching clusters among ``allowed`` joints, weighted by the distance between them."""

@@ -10,7 +10,7 @@ from ..skeleton_tree import children_lists
 from .bone_heat import top_influences
 from .closest import CHUNK, SurfaceIndex
 from .rays import RayCaster
-from .surface import MAIN_BODY, edge_uses, mesh_parts, triangle_areas
+from .surface import edge_uses, main_label, mesh_parts
 
 
 def _point_segment_distance(points, a, b):
@@ -190,7 +190,6 @@ def _spans(points, frame, rays):
     return min(below, 1.0 - below) >= SPAN_SHARE
 
 
-
 #: Points along a bone tested for lying inside a part (shares of its length).
 ALONG_THE_BONE = np.linspace(0.1, 0.9, 5)
 
@@ -213,15 +212,15 @@ def _largest_holds(vertices, triangles, parts, indices, weights, joint_count):
     """The largest part as the body holding the others, where it holds
     :data:`~kinskel_usd.geometry.surface.MAIN_BODY` of the area; else None (a robot's
     plates, a mannequin's segments are all the body)."""
-    area = np.bincount(parts[triangles[:, 0]], weights=triangle_areas(vertices, triangles))
-    largest = int(np.argmax(area))
-    if area[largest] < MAIN_BODY * area.sum():
+    largest = main_label(vertices, triangles, parts)
+    if largest < 0:
         return None
     from .props import HoldingBody  # here: only characters with props need it
 
     members = np.flatnonzero(parts == largest)
     return HoldingBody(vertices[members], indices[members], weights[members], joint_count,
                        members)
+
 
 def parts_follow_one_bone(vertices, triangles, indices, weights, frames, *, apart=False,
                           body=None, holding=False, bones=None):

@@ -294,16 +294,22 @@ def mesh_parts(vertices, triangles, edges=None):
 MAIN_BODY = 0.6
 
 
-def main_part(vertices, triangles):
-    """The triangles of the part holding most of the area, where it holds
-    :data:`MAIN_BODY` of it or more and other parts hold the rest; else None."""
-    triangles = np.asarray(triangles, dtype=np.int64)
-    part = mesh_parts(vertices, triangles)[triangles[:, 0]]
-    area = np.bincount(part, weights=triangle_areas(vertices, triangles))
+def main_label(vertices, triangles, parts):
+    """The part (a label of ``parts``, per vertex) holding :data:`MAIN_BODY` of the area or
+    more, where other parts hold the rest; else -1."""
+    area = np.bincount(parts[triangles[:, 0]], weights=triangle_areas(vertices, triangles))
     largest = int(np.argmax(area))
     if np.count_nonzero(area) < 2 or area[largest] < MAIN_BODY * area.sum():
-        return None
-    return triangles[part == largest]
+        return -1
+    return largest
+
+
+def main_part(vertices, triangles):
+    """The triangles of the part holding most of the area (:func:`main_label`), or None."""
+    triangles = np.asarray(triangles, dtype=np.int64)
+    parts = mesh_parts(vertices, triangles)
+    label = main_label(vertices, triangles, parts)
+    return None if label < 0 else triangles[parts[triangles[:, 0]] == label]
 
 def capped(vertices, triangles, *, largest_part_only=False):
     """``(vertices, triangles)`` with every hole closed by a fan of triangles from the
