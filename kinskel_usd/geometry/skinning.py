@@ -190,6 +190,15 @@ def _spans(points, frame, rays):
     return min(below, 1.0 - below) >= SPAN_SHARE
 
 
+def _wraps(frame, rays):
+    """Whether a part (its ``rays``) is wrapped around the joint of ``frame``: met by the
+    rays from it across the bone, both ways along its X and its Z (a jacket given a
+    thickness around the spine, whose two sheets a ray crosses an even number of times)."""
+    joint = frame[:3, 3]
+    return all(len(rays.crossings(joint, sign * frame[:3, axis])[0])
+               for axis in (0, 2) for sign in (1.0, -1.0))
+
+
 #: Points along a bone tested for lying inside a part (shares of its length).
 ALONG_THE_BONE = np.linspace(0.1, 0.9, 5)
 
@@ -245,7 +254,7 @@ def parts_follow_one_bone(vertices, triangles, indices, weights, frames, *, apar
         but the body's own then follows the joint that holds it, where the body comes
         nearest it (a staff by the hand, not its ends' toe and head), or keeps its blend
         where it lies along the skin (an eye); with ``apart``, open ones (a hair card, a
-        garment's panel) keep their blend too.
+        garment's panel) and ones wrapped around a joint (a thick jacket) keep their blend.
     holding : bool
         The mesh's largest part, where it holds :data:`~kinskel_usd.geometry.surface.MAIN_BODY`
         of its area (a character modelled with its staff), is the ``body``.
@@ -273,11 +282,14 @@ def parts_follow_one_bone(vertices, triangles, indices, weights, frames, *, apar
     follow = np.argmax(totals, axis=1)
     holds = ((joints[None] >= lo[:, None]) & (joints[None] <= hi[:, None])).all(axis=2)
     rigid = np.ones(count, dtype=bool)
+    wraps = np.zeros(count, dtype=bool)
     triangle_part = parts[triangles[:, 0]]
     for part in np.flatnonzero(holds.any(axis=1)):
         rays = RayCaster(vertices, triangles[triangle_part == part])
         members = vertices[parts == part]
-        rigid[part] = not any(_spans(members, frames[j], rays) for j in np.flatnonzero(holds[part]))
+        inside = np.flatnonzero(holds[part])
+        rigid[part] = not any(_spans(members, frames[j], rays) for j in inside)
+        wraps[part] = any(_wraps(frames[j], rays) for j in inside)
     if holding and body is None:
         body = _largest_holds(vertices, triangles, parts, indices, weights, len(joints))
     if body is not None:
@@ -285,9 +297,9 @@ def parts_follow_one_bone(vertices, triangles, indices, weights, frames, *, apar
         edges, uses = edge_uses(triangles)
         closed = np.ones(count, dtype=bool)
         closed[parts[edges[uses != 2, 0]]] = False
-        if apart:  # an open sheet of another mesh (a hair card, a garment's panel) blends
-            rigid &= closed
-        props = np.flatnonzero(rigid & closed & (np.arange(count) != own))
+        if apart:  # an open sheet of another mesh (a hair card, a garment's panel) blends,
+            rigid &= closed & ~wraps  # and so does one around a joint (a thick jacket)
+        props = np.flatnonzero(rigid & closed & ~wraps & (np.arange(count) != own))
         if bones is not None and len(props):
             pieces = [part for part in props if _holds_a_bone(
                 vertices, triangles[triangle_part == part], lo[part], hi[part],

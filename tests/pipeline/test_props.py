@@ -288,3 +288,25 @@ def test_another_mesh_with_no_area_takes_its_points_closest_weights():
     flat = np.repeat(truth["Head"][None], 3, axis=0)
     weights = rig.carried_weights(flat, faces=(np.array([3]), np.array([0, 1, 2])))
     assert weights.indices.shape[0] == 3 and np.allclose(weights.weights.sum(axis=1), 1.0)
+
+
+def test_a_thick_jacket_of_its_own_keeps_the_blend_of_the_skin_beneath():
+    """A garment given a thickness (two sheets 2 and 4 % of the height off the skin, their
+    rims joined: a closed part) as another mesh holds no joint by parity (a ray from the
+    spine crosses both sheets) but is wrapped around the joints: it keeps the skin's blend
+    (13 joints). Taken for a prop, it had followed one joint alone, sleeves and all."""
+    from clothes_fixture import dressed, thickened
+    from realdata import clicked_markers
+
+    points, triangles, layers, truth, front = dressed(offsets=(0.02, 0.04))
+    jacket, faces = thickened(*layers)
+    markers = clicked_markers(points, triangles, truth, front)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rig = rig_mesh(_mesh(points, triangles),
+                       Markers(tuple(markers), np.array(list(markers.values()))),
+                       options=RigOptions(spine="back"))
+    weights = rig.carried_weights(jacket, faces=(np.full(len(faces), 3), faces.ravel()))
+    plain = rig.carried_weights(jacket)
+    assert len(np.unique(weights.indices[weights.weights > 0.05])) >= 10
+    assert np.abs(weights.weights - plain.weights).max() < 1e-3
