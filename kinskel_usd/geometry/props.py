@@ -5,8 +5,10 @@ A prop's own points say little about what holds it. A staff's eight corners lie 
 foot and over the head, none by the hand that grips it, so the weights they would take
 (bone heat's, or the body's closest points') are a toe's and the head's. What holds a prop
 is the body where it comes nearest: the joint that weighs most on the skin there. A part
-that lies along the skin over most of its surface (a hair card, a garment's panel, an eye
-in its socket) is no prop: it keeps the blend of the skin beneath it.
+that lies along the skin over most of its surface (an eye in its socket, a belt) is no
+prop: another mesh's keeps the blend of the skin beneath it, a part of the body's own mesh
+follows its heaviest joint, as a mannequin's segments do (see
+:func:`~kinskel_usd.geometry.skinning.parts_follow_one_bone`).
 """
 from __future__ import annotations
 

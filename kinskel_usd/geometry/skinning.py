@@ -251,10 +251,11 @@ def parts_follow_one_bone(vertices, triangles, indices, weights, frames, *, apar
         part too, not the whole body.
     body : HoldingBody, optional
         The body that holds the parts (:mod:`~kinskel_usd.geometry.props`): each closed part
-        but the body's own then follows the joint that holds it, where the body comes
-        nearest it (a staff by the hand, not its ends' toe and head), or keeps its blend
-        where it lies along the skin (an eye); with ``apart``, open ones (a hair card, a
-        garment's panel) and ones wrapped around a joint (a thick jacket) keep their blend.
+        but the body's own that does not lie along the skin then follows the joint that
+        holds it, where the body comes nearest it (a staff by the hand, not its ends' toe
+        and head). With ``apart`` (another mesh's parts, whose weights are the skin's
+        beneath them), those along the skin (an eye), open ones (a hair card, a garment's
+        panel) and ones wrapped around a joint (a thick jacket) keep their blend.
     holding : bool
         The mesh's largest part, where it holds :data:`~kinskel_usd.geometry.surface.MAIN_BODY`
         of its area (a character modelled with its staff), is the ``body``.
@@ -307,7 +308,8 @@ def parts_follow_one_bone(vertices, triangles, indices, weights, frames, *, apar
             props = np.setdiff1d(props, pieces)
         if len(props):
             held = body.holders(vertices, triangles, parts, props)
-            rigid[props[held < 0]] = False
+            if apart:  # lying along the skin, it blends as the skin beneath does
+                rigid[props[held < 0]] = False
             follow[props[held >= 0]] = held[held >= 0]
     follows = rigid[parts]
     indices, weights = indices.copy(), weights.copy()
