@@ -72,6 +72,19 @@ def _rig(points, triangles):
     return rig, [str(w.message) for w in caught]
 
 
+
+def _clicked_rig(points, triangles, truth, front, on=None, **options):
+    """The rig of the mesh ``on`` (default the body itself) from the body's true joints
+    clicked from the front on the body."""
+    from realdata import clicked_markers
+
+    markers = clicked_markers(points, triangles, truth, front)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return rig_mesh(_mesh(*(on or (points, triangles))),
+                        Markers(tuple(markers), np.array(list(markers.values()))),
+                        options=RigOptions(**options))
+
 @pytest.fixture(scope="module")
 def bare():
     points, triangles, _, _ = body("mh_base_neutral")
@@ -185,15 +198,8 @@ def test_hair_cards_along_the_skin_keep_its_blend_and_a_staff_of_its_own_follows
     from the floor to over the head, whose corners' closest skin is a toe's and the head's,
     follows the hand that holds it; an open sheet hanging 6 % of the height off the back
     (a loose garment's panel) blends too, where as a prop it would have been made rigid."""
-    from realdata import clicked_markers
-
     points, triangles, truth, front = body("mh_base_neutral")
-    markers = clicked_markers(points, triangles, truth, front)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        rig = rig_mesh(_mesh(points, triangles),
-                       Markers(tuple(markers), np.array(list(markers.values()))),
-                       options=RigOptions(spine="back"))
+    rig = _clicked_rig(points, triangles, truth, front, spine="back")
     height = np.ptp(points[:, 1])
     head = truth["Head"]
 
@@ -234,8 +240,6 @@ def test_a_head_modelled_apart_from_the_neck_is_a_piece_of_the_body_not_a_prop()
     the head joint alone, as it did before props were told from pieces. Taken for a prop,
     the skin nearest it, the neck's, would have held it (or, lying along that skin, it
     would have kept a blend of 11 % neck)."""
-    from realdata import clicked_markers
-
     points, triangles, truth, front = body("mh_base_neutral")
     height = np.ptp(points[:, 1])
     above = points[triangles].mean(axis=1)[:, 1] > truth["Head"][1]
@@ -245,11 +249,7 @@ def test_a_head_modelled_apart_from_the_neck_is_a_piece_of_the_body_not_a_prop()
     number[used] = np.arange(len(used)) + len(points)
     moved = points[used] - [0.0, 0.005 * height, 0.0]
     pieces = np.vstack([points, moved]), np.vstack([triangles[~above], number[head]])
-    markers = clicked_markers(points, triangles, truth, front)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        rig = rig_mesh(_mesh(*pieces), Markers(tuple(markers), np.array(list(markers.values()))),
-                       options=RigOptions(spine="back"))
+    rig = _clicked_rig(points, triangles, truth, front, on=pieces, spine="back")
     part = mesh_parts(*pieces)
     skull = part == np.bincount(part[len(points):]).argmax()  # the cut leaves some crumbs
     weights = rig.weights
@@ -262,29 +262,18 @@ def test_rigid_weights_keep_a_prop_whole_on_the_hand():
     """``--weights rigid`` puts every point on its nearest bone; the staff's would have
     been split between the right toe and the head (each corner its own), now the whole
     staff is on the hand, as with bone heat."""
-    from realdata import clicked_markers
-
     armed, faces, truth, first = _holding("mh_base_neutral", "staff")
     points, triangles, _, front = body("mh_base_neutral")
-    markers = clicked_markers(points, triangles, truth, front)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        rig = rig_mesh(_mesh(armed, faces), Markers(tuple(markers), np.array(list(markers.values()))),
-                       options=RigOptions(spine="back", weights="rigid"))
+    rig = _clicked_rig(points, triangles, truth, front, on=(armed, faces), spine="back",
+                       weights="rigid")
     assert (rig.weights.indices[first:, 0] == rig.skeleton.names.index("RightHand")).all()
 
 
 def test_another_mesh_with_no_area_takes_its_points_closest_weights():
     """A placeholder mesh (every face degenerate, or all points in one place) under the
     character: weighted by its points as before, not refused for having no parts."""
-    from realdata import clicked_markers
-
     points, triangles, truth, front = body("mh_base_neutral")
-    markers = clicked_markers(points, triangles, truth, front)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        rig = rig_mesh(_mesh(points, triangles),
-                       Markers(tuple(markers), np.array(list(markers.values()))))
+    rig = _clicked_rig(points, triangles, truth, front)
     flat = np.repeat(truth["Head"][None], 3, axis=0)
     weights = rig.carried_weights(flat, faces=(np.array([3]), np.array([0, 1, 2])))
     assert weights.indices.shape[0] == 3 and np.allclose(weights.weights.sum(axis=1), 1.0)
@@ -296,16 +285,10 @@ def test_a_thick_jacket_of_its_own_keeps_the_blend_of_the_skin_beneath():
     spine crosses both sheets) but is wrapped around the joints: it keeps the skin's blend
     (13 joints). Taken for a prop, it had followed one joint alone, sleeves and all."""
     from clothes_fixture import dressed, thickened
-    from realdata import clicked_markers
 
     points, triangles, layers, truth, front = dressed(offsets=(0.02, 0.04))
     jacket, faces = thickened(*layers)
-    markers = clicked_markers(points, triangles, truth, front)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        rig = rig_mesh(_mesh(points, triangles),
-                       Markers(tuple(markers), np.array(list(markers.values()))),
-                       options=RigOptions(spine="back"))
+    rig = _clicked_rig(points, triangles, truth, front, spine="back")
     weights = rig.carried_weights(jacket, faces=(np.full(len(faces), 3), faces.ravel()))
     plain = rig.carried_weights(jacket)
     assert len(np.unique(weights.indices[weights.weights > 0.05])) >= 10
