@@ -16,6 +16,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .body_volume import surface_samples
+from .rays import RayCaster
+from .surface import edge_uses, main_label, mesh_parts
 
 #: Shares of the body's bounding-box diagonal: a part is sampled this finely; the skin
 #: within CONTACT beyond the nearest approach is where the body holds it; a part with
@@ -80,3 +82,36 @@ def _samples(vertices, triangles, parts, which, spacing):
                                      spacing, labels=parts)
     keep = wanted[labels]
     return points[keep], labels[keep]
+
+
+def props_apart(vertices, triangles, skeleton):
+    """``(t,)`` bool: the triangles of props standing apart from the body, to leave out of
+    what markers are proposed on (a shield held in front of the chest would take the
+    markers clicked from the front). A prop is a closed part other than the body's own
+    (:func:`~kinskel_usd.geometry.surface.main_label`), whose middle lies outside the body
+    and inside which lies no point of ``skeleton`` (points along the bones: a head modelled
+    apart from the neck is a piece of the body). All False without a main part."""
+    parts = mesh_parts(vertices, triangles)
+    main = main_label(vertices, triangles, parts)
+    apart = np.zeros(len(triangles), dtype=bool)
+    if main < 0:
+        return apart
+    triangle_part = parts[triangles[:, 0]]
+    edges, uses = edge_uses(triangles)
+    closed = np.ones(int(parts.max()) + 1, dtype=bool)
+    closed[parts[edges[uses != 2, 0]]] = False
+    candidates = np.setdiff1d(np.unique(triangle_part[closed[triangle_part]]), [main])
+    if not len(candidates):
+        return apart
+    body = RayCaster(vertices, triangles[triangle_part == main])
+    for part in candidates:
+        own = triangle_part == part
+        points = vertices[np.unique(triangles[own])]
+        if body.encloses(points.mean(axis=0)):
+            continue  # an eye, teeth: inside the body
+        lo, hi = points.min(axis=0), points.max(axis=0)
+        near = skeleton[((skeleton >= lo) & (skeleton <= hi)).all(axis=1)]
+        rays = RayCaster(vertices, triangles[own])
+        if not any(rays.encloses(point) for point in near):
+            apart |= own
+    return apart

@@ -91,6 +91,11 @@ class RayCaster:
             distances, entering = _merged(distances, entering)
         return distances, entering
 
+    def encloses(self, point):
+        """Whether the surface encloses ``point``: odd crossings on two of the three rays
+        along the axes from it (a surface with a hole or a seam still answers)."""
+        return sum(len(self.crossings(point, axis)[0]) % 2 for axis in np.eye(3)) >= 2
+
     def spans(self, origin, direction, *, outward=True):
         """The stretches of the ray inside the surface, as ``(start, end)`` pairs of ray
         parameters in ascending order.

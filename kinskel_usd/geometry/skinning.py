@@ -184,7 +184,7 @@ def _spans(points, frame, rays):
     """Whether a part (``points``, its ``rays``) holds the joint of ``frame`` well inside:
     odd crossings on two of three rays from it, and ``SPAN_SHARE`` of the part each side."""
     joint = frame[:3, 3]
-    if sum(len(rays.crossings(joint, axis)[0]) % 2 for axis in np.eye(3)) < 2:
+    if not rays.encloses(joint):
         return False
     below = float(np.mean((points - joint) @ frame[:3, 1] < 0))
     return min(below, 1.0 - below) >= SPAN_SHARE
@@ -213,8 +213,7 @@ def _holds_a_bone(vertices, triangles, lo, hi, bones, joint):
     if not len(points):
         return False
     rays = RayCaster(vertices, triangles)
-    return any(sum(len(rays.crossings(point, axis)[0]) % 2 for axis in np.eye(3)) >= 2
-               for point in points)
+    return any(rays.encloses(point) for point in points)
 
 
 def _largest_holds(vertices, triangles, parts, indices, weights, joint_count):

@@ -16,6 +16,7 @@ from .. import naming
 from ..errors import BadInputError, NotHumanoidError
 from ..geometry.clicking import markers_seen_from
 from ..geometry.proposal import PROPOSED, propose_joints
+from ..geometry.props import props_apart
 from ..geometry.surface import capped, main_part, triangle_areas, used_vertices
 from ..model import AUTO, MIN_MARKERS, Markers
 
@@ -87,6 +88,17 @@ def complete_markers(mesh, surface, given, up, *, options):
                 f"{mesh.name}: markers proposed on the body's largest part alone: its other "
                 f"parts ({1.0 - _share(surface, main):.1%} of the surface: a prop held in a "
                 "hand, a shield?) made it no humanoid; they follow the bone nearest them")
+    elif not failed and not lost:  # a shield held in front: propose without it
+        apart = props_apart(surface.vertices, surface.triangles, _along_the_bones(proposal))
+        if apart.any():
+            again = _attempt(mesh, surface, surface.triangles[~apart], up, known, missing,
+                             options)
+            if again[0] is not None and not again[2]:
+                proposal, clicked, lost, failed = again
+                share = _share(surface, surface.triangles[apart])
+                warnings.warn(f"{mesh.name}: markers proposed without the separate parts "
+                              f"standing apart from the body ({share:.1%} of the surface: "
+                              "props?); they follow the bone nearest them")
     if failed is not None:
         raise NotHumanoidError(_refusal(mesh, failed, given, up), failed.part) from None
     if lost:
@@ -137,6 +149,25 @@ def _attempt(mesh, surface, triangles, up, known, missing, options):
         lost = [n for n in lost if n not in ("Spine", "Spine1")]
     return proposal, clicked, lost, None
 
+
+
+#: The proposed skeleton's bones, as pairs of indices into :data:`PROPOSED`: the trunk, and
+#: each side's arm from the upper spine joint and leg from the pelvis; and its leaves (head,
+#: hands, toes), each reaching past its joint this share of its parent bone.
+_LEFT_LIMBS = ((2, 5), (5, 6), (6, 7), (0, 8), (8, 9), (9, 10), (10, 11))
+BONES = (((0, 1), (1, 2), (2, 3), (3, 4)) + _LEFT_LIMBS
+         + tuple((a if a < 5 else a + 7, b + 7) for a, b in _LEFT_LIMBS))
+LEAVES = ((3, 4, 1.0), (6, 7, 0.5), (13, 14, 0.5), (10, 11, 0.5), (17, 18, 0.5))
+
+
+def _along_the_bones(proposal):
+    """Points along the proposed skeleton's bones and past its leaf joints."""
+    at = proposal.positions
+    starts = np.array([at[a] for a, _ in BONES] + [at[b] for _, b, _ in LEAVES])
+    ends = np.array([at[b] for _, b in BONES]
+                    + [at[b] + share * (at[b] - at[a]) for a, b, share in LEAVES])
+    shares = np.linspace(0.1, 0.9, 5)[None, :, None]
+    return (starts[:, None] + shares * (ends - starts)[:, None]).reshape(-1, 3)
 
 def _share(surface, triangles):
     """The share of the surface's area in ``triangles``."""

@@ -89,7 +89,7 @@ def _clicked_rig(points, triangles, truth, front, on=None, **options):
 def bare():
     points, triangles, _, _ = body("mh_base_neutral")
     rig, _ = _rig(points, triangles)
-    return dict(zip(rig.skeleton.names, rig.skeleton.bind_transforms[:, 3, :3]))
+    return dict(zip(rig.skeleton.names, rig.skeleton.positions))
 
 
 @pytest.mark.parametrize("prop, holder", [("sword down", "RightHand"),
@@ -105,7 +105,7 @@ def test_a_character_holding_a_prop_is_rigged_as_the_bare_body(bare, prop, holde
     points, triangles, truth, first = _holding("mh_base_neutral", prop)
     rig, said = _rig(points, triangles)
     height = np.ptp(points[:, 1])
-    joints = dict(zip(rig.skeleton.names, rig.skeleton.bind_transforms[:, 3, :3]))
+    joints = dict(zip(rig.skeleton.names, rig.skeleton.positions))
     apart = [np.linalg.norm(joints[n] - bare[n]) / height for n in MARKED]
     assert np.mean(apart) <= 0.003 and max(apart) <= 0.01, apart
     assert any("largest part alone" in m and "prop" in m for m in said), said
@@ -293,3 +293,22 @@ def test_a_thick_jacket_of_its_own_keeps_the_blend_of_the_skin_beneath():
     plain = rig.carried_weights(jacket)
     assert len(np.unique(weights.indices[weights.weights > 0.05])) >= 10
     assert np.abs(weights.weights - plain.weights).max() < 1e-3
+
+
+@pytest.mark.parametrize("rise, ahead", [(0.0, 0.12), (-0.25, 0.15)])
+def test_a_shield_held_in_front_of_the_body_is_left_out_of_the_proposal(bare, rise, ahead):
+    """A shield before the chest or the belly (a disc 2 % of the height thick, 5-8 % in
+    front of the skin): the proposal succeeds with it, then again without it, a closed part
+    apart from the body that no bone runs through. Measured: 0.02 % of the height from the
+    bare body's joints on average, 0.31 % at most; with the shield the proposals had been
+    0.30 and 0.64 % off on average, 1.37 and 2.03 % at most, with no warning."""
+    points, triangles, truth, _ = body("mh_base_neutral")
+    height = np.ptp(points[:, 1])
+    shield = trimesh.creation.cylinder(radius=0.15 * height, height=0.02 * height)
+    shield.apply_translation(truth["Spine1"] + [0.0, rise * height, ahead * height])
+    rig, said = _rig(np.vstack([points, shield.vertices]),
+                     np.vstack([triangles, np.asarray(shield.faces) + len(points)]))
+    joints = dict(zip(rig.skeleton.names, rig.skeleton.positions))
+    apart = [np.linalg.norm(joints[n] - bare[n]) / height for n in MARKED]
+    assert np.mean(apart) <= 0.003 and max(apart) <= 0.01, apart
+    assert any("standing apart from the body" in m for m in said), said
