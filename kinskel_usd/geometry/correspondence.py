@@ -29,7 +29,7 @@ from ..roles import LEFT, RIGHT
 from .feet import ankle_under_the_shin, ball_of_the_foot, has_heel, one_side_pairs
 from .part_joints import across_the_gap, along_the_bone, segment_roots
 from .rays import RayCaster, SurfacePatches
-from .surface import enclosed_volume, mesh_parts, vertex_normals
+from .surface import enclosed_volume, main_label, mesh_parts, vertex_normals
 
 #: The contracted curve counts as passing under a marker when it comes this close to the
 #: viewing line, as a fraction of the cross-section's length.
@@ -229,6 +229,8 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
     outward = enclosed_volume(vertices, triangles) >= 0
     midplane = vertices.mean(axis=0)
     rays = RayCaster(vertices, triangles)
+    part = mesh_parts(vertices, triangles)
+    viewed = _viewed_surfaces(vertices, triangles, part, rays)
     if full_surface is not None:  # a proxy's surface lies within about an edge of the full one
         within = ON_THE_FULL_SURFACE * float(np.linalg.norm(
             vertices[triangles[:, 1]] - vertices[triangles[:, 0]], axis=1).mean())
@@ -241,16 +243,17 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
         normal = normal / max(np.linalg.norm(normal), 1e-300)
         if from_front is not None and from_front[j]:
             normal = axes.front  # a normal facing the front: the front-back line
-        direction, entry, length, front_chord = _viewing_line(point, normal, axes, rays, reach,
+        seen = viewed(seeds[j][0])
+        direction, entry, length, front_chord = _viewing_line(point, normal, axes, seen, reach,
                                                               outward, midplane, widest=thick)
         if full_surface is not None and length > 0:
             entry, length = patches.chord(entry, direction, length, within, outward=outward)
         lines.append((entry, direction, length))
         chords.append(front_chord)
         knn_centre = contracted[seeds[j]].mean(axis=0)
-        off_surface = _surface_gap(point, direction, rays, reach) if length > 0 else distances[j, 0]
+        off_surface = _surface_gap(point, direction, seen, reach) if length > 0 else distances[j, 0]
         if off_surface > INSIDE_DEPTH * size and length > 0 and any(
-                a < reach < b for a, b in rays.spans(point - direction * reach, direction,
+                a < reach < b for a, b in seen.spans(point - direction * reach, direction,
                                                      outward=outward)):
             positions.append(point)  # where the joint is, not where the skin is
             methods.append("inside")
@@ -276,7 +279,6 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
         positions.append(entry + direction * (fraction * length))
         methods.append("cross-section")
     positions = np.array(positions)
-    part = mesh_parts(vertices, triangles)
     for foot, shin in one_side_pairs(roles, "foot", "shin"):
         if methods[foot] == "inside" or (
                 methods[foot] != "contracted-tip" and part[seeds[foot][0]] == part[seeds[shin][0]]
@@ -312,6 +314,27 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
     own = [seeds[j][(nearest_marker[j] == j) | (np.arange(k) == 0)] for j in range(len(markers))]
     return JointPlacement(positions, tuple(methods), own, axes)
 
+
+
+def _viewed_surfaces(vertices, triangles, parts, rays):
+    """``seen(vertex)``: the rays a marker's viewing line is cast against, given the vertex
+    it lies nearest: the body's main part and that vertex's own part (of ``parts``), where
+    one part holds most of the surface (:func:`~kinskel_usd.geometry.surface.main_label`),
+    so that a prop (a backpack behind the shoulders) is no stretch of the body; else the
+    whole surface (``rays``)."""
+    main = main_label(vertices, triangles, parts)
+    if main < 0:
+        return lambda vertex: rays
+    triangle_part = parts[triangles[:, 0]]
+    cast = {}
+
+    def seen(vertex):
+        part = int(parts[vertex])
+        if part not in cast:
+            cast[part] = RayCaster(vertices, triangles[(triangle_part == main)
+                                                       | (triangle_part == part)])
+        return cast[part]
+    return seen
 
 def _viewing_line(point, normal, axes, rays, reach, outward, midplane, *, widest):
     """The line a marker was clicked along: the body's front-back axis, unless the marker

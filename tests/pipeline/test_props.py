@@ -312,3 +312,21 @@ def test_a_shield_held_in_front_of_the_body_is_left_out_of_the_proposal(bare, ri
     apart = [np.linalg.norm(joints[n] - bare[n]) / height for n in MARKED]
     assert np.mean(apart) <= 0.003 and max(apart) <= 0.01, apart
     assert any("standing apart from the body" in m for m in said), said
+
+
+def test_a_backpack_is_no_stretch_of_the_body_a_viewing_line_crosses(bare):
+    """A backpack behind the shoulders (a box 20 x 25 x 10 % of the height): a proposed
+    shoulder marker's front-back line passes the body and then the backpack, the wider
+    stretch, which had held the joint: RightArm 11.8 % of the height off, 1.26 % on average.
+    Lines are cast against the body's main part and the marker's own part. Measured: 0.02 %
+    on average, 0.31 % at most."""
+    points, triangles, truth, _ = body("mh_base_neutral")
+    height = np.ptp(points[:, 1])
+    pack = trimesh.creation.box(extents=(0.2 * height, 0.25 * height, 0.1 * height))
+    pack.apply_translation([truth["Spine1"][0], truth["Spine1"][1] - 0.05 * height,
+                            points[:, 2].min() - 0.045 * height])
+    rig, _ = _rig(np.vstack([points, pack.vertices]),
+                  np.vstack([triangles, np.asarray(pack.faces) + len(points)]))
+    joints = dict(zip(rig.skeleton.names, rig.skeleton.positions))
+    apart = [np.linalg.norm(joints[n] - bare[n]) / height for n in MARKED]
+    assert np.mean(apart) <= 0.003 and max(apart) <= 0.01, apart
