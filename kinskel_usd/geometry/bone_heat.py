@@ -122,6 +122,17 @@ def skeleton_bones(frames, parents, leaf_lengths):
     return Bones(np.array(starts), np.array(ends), np.array(drivers, dtype=np.int64))
 
 
+
+#: Points along a bone tested for lying inside a part (shares of its length).
+ALONG_THE_BONE = np.linspace(0.1, 0.9, 5)
+
+
+def points_along(starts, ends):
+    """Points at :data:`ALONG_THE_BONE` of the way along each segment, ``(5 s, 3)``."""
+    starts, ends = np.asarray(starts, dtype=np.float64), np.asarray(ends, dtype=np.float64)
+    return (starts[:, None] + ALONG_THE_BONE[None, :, None]
+            * (ends - starts)[:, None]).reshape(-1, 3)
+
 def segment_distances(points, bones):
     """Distances ``(n, b)`` from every point to every bone, and where along each bone its
     closest point lies (``t`` in [0, 1], ``(n, b)``). Tables of ``(n, b)`` only, the dot

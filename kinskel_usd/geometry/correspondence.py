@@ -315,7 +315,6 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
     return JointPlacement(positions, tuple(methods), own, axes)
 
 
-
 def _viewed_surfaces(vertices, triangles, parts, rays):
     """``seen(vertex)``: the rays a marker's viewing line is cast against, given the vertex
     it lies nearest: the body's main part and that vertex's own part (of ``parts``), where
@@ -335,6 +334,7 @@ def _viewed_surfaces(vertices, triangles, parts, rays):
                                                        | (triangle_part == part)])
         return cast[part]
     return seen
+
 
 def _viewing_line(point, normal, axes, rays, reach, outward, midplane, *, widest):
     """The line a marker was clicked along: the body's front-back axis, unless the marker

@@ -16,8 +16,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .body_volume import surface_samples
-from .rays import RayCaster
-from .surface import edge_uses, main_label, mesh_parts
+from .rays import RayCaster, encloses_any
+from .surface import closed_parts, main_label, mesh_parts
 
 #: Shares of the body's bounding-box diagonal: a part is sampled this finely; the skin
 #: within CONTACT beyond the nearest approach is where the body holds it; a part with
@@ -97,9 +97,7 @@ def props_apart(vertices, triangles, skeleton):
     if main < 0:
         return apart
     triangle_part = parts[triangles[:, 0]]
-    edges, uses = edge_uses(triangles)
-    closed = np.ones(int(parts.max()) + 1, dtype=bool)
-    closed[parts[edges[uses != 2, 0]]] = False
+    closed = closed_parts(triangles, parts)
     candidates = np.setdiff1d(np.unique(triangle_part[closed[triangle_part]]), [main])
     if not len(candidates):
         return apart
@@ -109,9 +107,6 @@ def props_apart(vertices, triangles, skeleton):
         points = vertices[np.unique(triangles[own])]
         if body.encloses(points.mean(axis=0)):
             continue  # an eye, teeth: inside the body
-        lo, hi = points.min(axis=0), points.max(axis=0)
-        near = skeleton[((skeleton >= lo) & (skeleton <= hi)).all(axis=1)]
-        rays = RayCaster(vertices, triangles[own])
-        if not any(rays.encloses(point) for point in near):
+        if not encloses_any(vertices, triangles[own], skeleton):
             apart |= own
     return apart

@@ -130,6 +130,18 @@ class RayCaster:
         return next((end - start for start, end in merged if start <= 0 <= end), None)
 
 
+
+def encloses_any(vertices, triangles, points):
+    """Whether the surface of ``triangles`` encloses any of ``points`` (those within its
+    bounds tested, by :meth:`RayCaster.encloses`)."""
+    corners = np.asarray(vertices)[np.unique(triangles)]
+    lo, hi = corners.min(axis=0), corners.max(axis=0)
+    points = np.asarray(points)[((points >= lo) & (points <= hi)).all(axis=1)]
+    if not len(points):
+        return False
+    rays = RayCaster(vertices, triangles)
+    return any(rays.encloses(point) for point in points)
+
 def _stretches(hits, entering):
     """``(start, end)`` of the stretches inside, from ascending crossings counted in and out
     (an exit with nothing entered is ignored)."""

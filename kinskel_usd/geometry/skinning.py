@@ -7,10 +7,10 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from ..skeleton_tree import children_lists
-from .bone_heat import top_influences
+from .bone_heat import points_along, top_influences
 from .closest import CHUNK, SurfaceIndex
-from .rays import RayCaster
-from .surface import edge_uses, main_label, mesh_parts
+from .rays import RayCaster, encloses_any
+from .surface import closed_parts, main_label, mesh_parts
 
 
 def _point_segment_distance(points, a, b):
@@ -199,21 +199,11 @@ def _wraps(frame, rays):
                for axis in (0, 2) for sign in (1.0, -1.0))
 
 
-#: Points along a bone tested for lying inside a part (shares of its length).
-ALONG_THE_BONE = np.linspace(0.1, 0.9, 5)
-
-
-def _holds_a_bone(vertices, triangles, lo, hi, bones, joint):
-    """Whether a bone ``joint`` drives runs through the part of ``triangles`` (bounds
-    ``lo``, ``hi``): one of its points inside it, by odd crossings on two of three rays."""
+def _holds_a_bone(vertices, triangles, bones, joint):
+    """Whether a bone ``joint`` drives runs through the part of ``triangles``."""
     driven = bones.drivers == joint
-    starts, ends = bones.starts[driven], bones.ends[driven]
-    points = (starts[:, None] + ALONG_THE_BONE[None, :, None] * (ends - starts)[:, None]).reshape(-1, 3)
-    points = points[((points >= lo) & (points <= hi)).all(axis=1)]
-    if not len(points):
-        return False
-    rays = RayCaster(vertices, triangles)
-    return any(rays.encloses(point) for point in points)
+    return encloses_any(vertices, triangles, points_along(bones.starts[driven],
+                                                          bones.ends[driven]))
 
 
 def _largest_holds(vertices, triangles, parts, indices, weights, joint_count):
@@ -294,16 +284,13 @@ def parts_follow_one_bone(vertices, triangles, indices, weights, frames, *, apar
         body = _largest_holds(vertices, triangles, parts, indices, weights, len(joints))
     if body is not None:
         own = parts[body.members[0]] if body.members is not None else -1
-        edges, uses = edge_uses(triangles)
-        closed = np.ones(count, dtype=bool)
-        closed[parts[edges[uses != 2, 0]]] = False
+        closed = closed_parts(triangles, parts)
         if apart:  # an open sheet of another mesh (a hair card, a garment's panel) blends,
             rigid &= closed & ~wraps  # and so does one around a joint (a thick jacket)
         props = np.flatnonzero(rigid & closed & ~wraps & (np.arange(count) != own))
         if bones is not None and len(props):
             pieces = [part for part in props if _holds_a_bone(
-                vertices, triangles[triangle_part == part], lo[part], hi[part],
-                bones, follow[part])]
+                vertices, triangles[triangle_part == part], bones, follow[part])]
             props = np.setdiff1d(props, pieces)
         if len(props):
             held = body.holders(vertices, triangles, parts, props)

@@ -311,6 +311,15 @@ def main_part(vertices, triangles):
     label = main_label(vertices, triangles, parts)
     return None if label < 0 else triangles[parts[triangles[:, 0]] == label]
 
+
+def closed_parts(triangles, parts):
+    """``(parts.max() + 1,)`` bool: whether each part (labels per vertex) is closed, every
+    edge of it used by two triangles."""
+    edges, uses = edge_uses(triangles)
+    closed = np.ones(int(parts.max()) + 1, dtype=bool)
+    closed[parts[edges[uses != 2, 0]]] = False
+    return closed
+
 def capped(vertices, triangles, *, largest_part_only=False):
     """``(vertices, triangles)`` with every hole closed by a fan of triangles from the
     middle of its rim, facing the way the rim's triangles face (a scan's open crown or

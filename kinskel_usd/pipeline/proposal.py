@@ -14,6 +14,7 @@ import numpy as np
 
 from .. import naming
 from ..errors import BadInputError, NotHumanoidError
+from ..geometry.bone_heat import points_along
 from ..geometry.clicking import markers_seen_from
 from ..geometry.proposal import PROPOSED, propose_joints
 from ..geometry.props import props_apart
@@ -150,7 +151,6 @@ def _attempt(mesh, surface, triangles, up, known, missing, options):
     return proposal, clicked, lost, None
 
 
-
 #: The proposed skeleton's bones, as pairs of indices into :data:`PROPOSED`: the trunk, and
 #: each side's arm from the upper spine joint and leg from the pelvis; and its leaves (head,
 #: hands, toes), each reaching past its joint this share of its parent bone.
@@ -163,11 +163,10 @@ LEAVES = ((3, 4, 1.0), (6, 7, 0.5), (13, 14, 0.5), (10, 11, 0.5), (17, 18, 0.5))
 def _along_the_bones(proposal):
     """Points along the proposed skeleton's bones and past its leaf joints."""
     at = proposal.positions
-    starts = np.array([at[a] for a, _ in BONES] + [at[b] for _, b, _ in LEAVES])
-    ends = np.array([at[b] for _, b in BONES]
-                    + [at[b] + share * (at[b] - at[a]) for a, b, share in LEAVES])
-    shares = np.linspace(0.1, 0.9, 5)[None, :, None]
-    return (starts[:, None] + shares * (ends - starts)[:, None]).reshape(-1, 3)
+    return points_along([at[a] for a, _ in BONES] + [at[b] for _, b, _ in LEAVES],
+                        [at[b] for _, b in BONES]
+                        + [at[b] + share * (at[b] - at[a]) for a, b, share in LEAVES])
+
 
 def _share(surface, triangles):
     """The share of the surface's area in ``triangles``."""
