@@ -52,6 +52,14 @@ def surface_samples(vertices, triangles, spacing, *, labels=None):
     return points if labels is None else (points, np.concatenate(named))
 
 
+def grid_cell(vertices, up):
+    """The voxel edge length for a body: :data:`CELLS_PER_HEIGHT` along its height, coarser
+    where the box would hold more than :data:`MAX_CELLS`."""
+    extent = np.ptp(vertices, axis=0)
+    return max(float(np.ptp(vertices @ up)) / CELLS_PER_HEIGHT,
+               float(np.prod(extent) / MAX_CELLS) ** (1 / 3))
+
+
 class BodyVolume:
     """The solid a surface encloses, on a voxel grid.
 
@@ -64,6 +72,9 @@ class BodyVolume:
     offset : float
         Where the grid starts, in cells: what is found in the solid should not depend on it
         (tests move it).
+    samples : (s, 3) float64 ndarray, optional
+        The surface's :func:`surface_samples` at ``SAMPLE_SPACING`` of a cell, when the
+        caller has them (grids at several offsets share them).
 
     Attributes
     ----------
@@ -77,15 +88,15 @@ class BodyVolume:
         Distance from each voxel to the nearest empty one (about the distance to the skin).
     """
 
-    def __init__(self, vertices, triangles, up, *, offset=0.0):
+    def __init__(self, vertices, triangles, up, *, offset=0.0, samples=None):
         from scipy import ndimage  # here: only proposals need it, and it is slow to import
 
         vertices = np.asarray(vertices, dtype=np.float64)
         self.height = float(np.ptp(vertices @ up))
-        extent = np.ptp(vertices, axis=0)
-        self.cell = max(self.height / CELLS_PER_HEIGHT, float(np.prod(extent) / MAX_CELLS) ** (1 / 3))
+        self.cell = grid_cell(vertices, up)
         origin = vertices.min(axis=0) - (2.5 + offset) * self.cell
-        samples = surface_samples(vertices, triangles, SAMPLE_SPACING * self.cell)
+        if samples is None:
+            samples = surface_samples(vertices, triangles, SAMPLE_SPACING * self.cell)
         index = np.floor((samples - origin) / self.cell).astype(np.int64)
         shape = tuple(index.max(axis=0) + 4)
         grid = np.zeros(shape, dtype=bool)
@@ -110,7 +121,7 @@ class BodyVolume:
             lengths.append(np.full(int(inside.sum()), np.linalg.norm(step) * self.cell))
         self._rows, self._cols = np.concatenate(rows), np.concatenate(cols)
         self._lengths = np.concatenate(lengths)
-        self._tree = None
+        self._tree, self._graphs = None, {}
 
     def __len__(self):
         return len(self.points)
@@ -118,18 +129,22 @@ class BodyVolume:
     def graph(self, *, medial=False):
         """The voxel graph as a sparse matrix of edge lengths (upper triangle); ``medial``
         divides each length by the square of its clearance in voxels."""
-        lengths = self._lengths
-        if medial:
-            clearance = 0.5 * (self.clearance[self._rows] + self.clearance[self._cols])
-            lengths = lengths / (clearance / self.cell) ** 2
-        n = len(self.points)
-        return sparse.csr_matrix((lengths, (self._rows, self._cols)), shape=(n, n))
+        if medial not in self._graphs:
+            lengths = self._lengths
+            if medial:
+                clearance = 0.5 * (self.clearance[self._rows] + self.clearance[self._cols])
+                lengths = lengths / (clearance / self.cell) ** 2
+            n = len(self.points)
+            self._graphs[medial] = sparse.csr_matrix((lengths, (self._rows, self._cols)),
+                                                     shape=(n, n))
+        return self._graphs[medial]
 
-    def distances(self, sources, *, medial=False):
-        """``(distances, predecessors)`` from the nearest of ``sources`` (voxel indices)."""
+    def distances(self, sources, *, medial=False, limit=np.inf):
+        """``(distances, predecessors)`` from the nearest of ``sources`` (voxel indices);
+        voxels farther than ``limit`` are left at infinity."""
         d, pred, _ = csgraph.dijkstra(self.graph(medial=medial), directed=False,
                                       indices=np.atleast_1d(sources), min_only=True,
-                                      return_predecessors=True)
+                                      return_predecessors=True, limit=limit)
         return d, pred
 
     def nearest(self, point):

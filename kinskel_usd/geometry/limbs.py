@@ -114,8 +114,6 @@ def branch_tips(volume, centre):
     """Extremities in the order a growing tree reaches them: ``[(voxel, branch length)]``."""
     d, pred = volume.distances(centre)
     reached = np.isfinite(d)
-    on_tree = np.zeros(len(volume), dtype=bool)
-    on_tree[centre] = True
     to_tree = d.copy()
     tips = []
     for _ in range(MAX_EXTREMITIES):
@@ -124,8 +122,10 @@ def branch_tips(volume, centre):
         if candidate[tip] < MIN_BRANCH * volume.height:
             break
         tips.append((tip, float(candidate[tip])))
-        on_tree[path_to(pred, tip)] = True
-        to_tree, _ = volume.distances(np.flatnonzero(on_tree))
+        # only voxels nearer the new branch than the tree's farthest one can come nearer
+        # the tree: the search from the branch stops there
+        to_branch, _ = volume.distances(path_to(pred, tip), limit=candidate[tip])
+        to_tree = np.minimum(to_tree, to_branch)
     return tips
 
 

@@ -47,6 +47,13 @@ class RayCaster:
         self.radii = np.linalg.norm(corners - self.centres[:, None], axis=2).max(axis=1)
         # how near the line must pass a centre, squared, with room for rounding
         self.reach_squared = (self.radii * (1 + 1e-6) + 1e-9 * (1 + np.abs(self.centres).max())) ** 2
+        # centres about their own middle, by coordinate, for the squared distances of
+        # crossings' first test as dot products (three times faster than the offsets'
+        # norms on 27k triangles)
+        self._middle = self.centres.mean(axis=0) if len(self.centres) else np.zeros(3)
+        self._relative = np.ascontiguousarray((self.centres - self._middle).T)
+        self._relative_squared = np.einsum("ij,ij->j", self._relative, self._relative)
+        self._size_squared = float(self._relative_squared.max(initial=0.0))
 
     def crossings(self, origin, direction, *, eps=1e-14):
         """Where a ray crosses the surface (Moeller-Trumbore), and whether it enters there.
@@ -67,11 +74,15 @@ class RayCaster:
         origin = np.asarray(origin, dtype=np.float64)
         direction = np.asarray(direction, dtype=np.float64)
         unit = direction / np.linalg.norm(direction)
-        # only triangles whose bounding sphere the ray's line passes through
-        offset = self.centres - origin
-        along = offset @ unit
-        across_squared = np.einsum("ij,ij->i", offset, offset) - along * along
-        near = np.flatnonzero(across_squared <= self.reach_squared)
+        # only triangles whose bounding sphere the ray's line passes through: the squared
+        # distance of each centre c from the line, |c - o|^2 - ((c - o) . u)^2, expanded;
+        # its rounding (a few ulps of the squared sizes) is allowed for
+        start = origin - self._middle
+        along = unit @ self._relative - start @ unit
+        across_squared = (self._relative_squared - 2.0 * (start @ self._relative)
+                          + start @ start - along * along)
+        slack = 1e-12 * (self._size_squared + start @ start)
+        near = np.flatnonzero(across_squared <= self.reach_squared + slack)
         v0, e1, e2 = self.v0[near], self.e1[near], self.e2[near]
         p = np.cross(direction, e2)
         det = np.einsum("ij,ij->i", e1, p)

@@ -132,3 +132,19 @@ def test_a_chord_of_a_coarse_surface_ends_on_the_fine_one():
     # with no surface that near, the ends stay
     same, same_length = patches.chord(entry, direction, length, 1e-6)
     assert np.allclose(same, entry) and same_length == length
+
+
+def test_a_surface_far_from_the_origin_is_hit_as_near_it():
+    # the first test of crossings takes the squared distance of each triangle's centre from
+    # the line as dot products: rounding grows with the coordinates, and is allowed for
+    vertices, faces = _box()
+    for shift in (0.0, 1e4, 1e7):
+        rays = RayCaster(vertices + shift, faces)
+        origin = np.array([0.0, 0.0, -5.0]) + shift  # along the diagonal of two faces
+        distances, entering = rays.crossings(origin, np.array([0, 0, 1.0]))
+        assert np.allclose(distances, [4.0, 6.0]) and entering.tolist() == [True, False], shift
+        grazing = np.array([0.0, 0.5, 2.0]) + shift
+        assert len(rays.crossings(grazing, np.array([1.0, 0.0, -1.0]))[0]) == 0, shift
+        # a ray from far away, as the arms' rays come from two heights above the body
+        far = rays.crossings(np.array([0.3, 0.2, -1e3]) + shift, np.array([0, 0, 1.0]))[0]
+        assert np.allclose(far, [999.0, 1001.0]), shift
