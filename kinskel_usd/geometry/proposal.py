@@ -29,13 +29,20 @@ from scipy.spatial import cKDTree
 
 from ..errors import NotHumanoidError
 from ..roles import CENTRE, LEFT, RIGHT, JointRoles
-from .body_volume import BodyVolume, grid_turn
+from .body_volume import SAMPLE_SPACING, BodyVolume, grid_cell, grid_turn, surface_samples
+from .consensus import agreed_points
 from .feet import ankle_on_the_path
 from .arms import arm_joints, arm_reach
 from .limbs import find_extremities, limb_path
 from .midplane import across_the_body, mirror_confidence, standing_line
 from .rays import RayCaster
 
+#: Proposals are made on this many voxel grids, each started a further 1/GRIDS of a cell
+#: out, and taken where they agree: to within AGREE of the height of their median (a grid
+#: that puts a joint farther off is outvoted). Where a grid happens to lie had moved single
+#: joints 1.1-2.3 % of the height (measured below, :func:`propose_joints`).
+GRIDS = 3
+AGREE = 0.03
 #: (role, side) of each proposed joint, in this order.
 PROPOSED = ((("pelvis", CENTRE), ("spine", CENTRE), ("spine", CENTRE), ("neck", CENTRE),
              ("head", CENTRE))
@@ -135,8 +142,9 @@ def propose_joints(vertices, triangles, up, *, front=None, known=None, grid_offs
         Positions the caller knows, by index into :data:`PROPOSED`; they are kept and the
         other joints are proposed around them.
     grid_offset : float
-        Where the voxel grid starts, in cells (see
-        :class:`~kinskel_usd.geometry.body_volume.BodyVolume`).
+        Where the first voxel grid starts, in cells (see
+        :class:`~kinskel_usd.geometry.body_volume.BodyVolume`); the others start
+        ``1 / GRIDS`` of a cell further out each.
 
     Returns
     -------
@@ -145,7 +153,8 @@ def propose_joints(vertices, triangles, up, *, front=None, known=None, grid_offs
     Raises
     ------
     NotHumanoidError
-        When the mesh is not a standing humanoid with a head, two arms and two legs.
+        When the mesh is not a standing humanoid with a head, two arms and two legs (on
+        most of the grids).
     """
     up = np.asarray(up, dtype=np.float64)
     up = up / np.linalg.norm(up)
@@ -154,16 +163,44 @@ def propose_joints(vertices, triangles, up, *, front=None, known=None, grid_offs
     # MakeHuman female), 1.83-2.06 -> 1.23-1.68 % (the generated one)
     turn = grid_turn(vertices, up)
     known = {int(k): turn @ np.asarray(v, dtype=np.float64) for k, v in (known or {}).items()}
-    found = _propose(np.asarray(vertices, dtype=np.float64) @ turn.T, triangles, up,
-                     None if front is None else turn @ np.asarray(front, dtype=np.float64), known,
-                     grid_offset)
+    vertices = np.asarray(vertices, dtype=np.float64) @ turn.T
+    front = None if front is None else turn @ np.asarray(front, dtype=np.float64)
+    rays = RayCaster(vertices, triangles)
+    samples = surface_samples(vertices, triangles, SAMPLE_SPACING * grid_cell(vertices, up))
+    found, refusals = [], []
+    for k in range(GRIDS):
+        volume = BodyVolume(vertices, triangles, up, offset=grid_offset + k / GRIDS,
+                            samples=samples)
+        try:
+            found.append(_propose(vertices, triangles, up, front, known, volume, rays))
+        except NotHumanoidError as error:
+            refusals.append(error)
+            if 2 * len(refusals) > GRIDS:
+                raise refusals[0] from None
+    found = _agreed(found, float(np.ptp(vertices @ up)))
     return replace(found, positions=found.positions @ turn, front=turn.T @ found.front,
                    left=turn.T @ found.left)
 
 
-def _propose(vertices, triangles, up, front, known, grid_offset):
-    """:func:`propose_joints` on a body laid along the voxel grid."""
-    volume = BodyVolume(vertices, triangles, up, offset=grid_offset)
+def _agreed(found, height):
+    """One proposal from those on grids at several offsets: the ones facing the way most
+    face, each joint where they agree (:func:`~kinskel_usd.geometry.consensus.agreed_points`),
+    its confidence the median of the grids' (a grid that found no humanoid, or faced the
+    other way, counts 0): a joint not found on most grids is not found (a shield held on
+    the forearm had made two of three grids lose the arms, and their mean confidence had
+    hidden it), and a skirt's hips, hidden and guessed at 0.4, stay unsure where one grid
+    of three found them at full confidence, 5 % of the height low."""
+    facing = [f for f in found if f.front @ found[0].front > 0]
+    if 2 * len(facing) < len(found):
+        facing = [f for f in found if f.front @ found[0].front <= 0]
+    positions, _ = agreed_points(np.array([f.positions for f in facing]), AGREE * height)
+    votes = np.zeros((GRIDS, len(positions)))
+    votes[:len(facing)] = [f.confidence for f in facing]
+    return replace(facing[0], positions=positions, confidence=np.median(votes, axis=0))
+
+
+def _propose(vertices, triangles, up, front, known, volume, rays):
+    """:func:`propose_joints` on a body laid along the voxel grid of ``volume``."""
     ends = find_extremities(volume, up, front=front, sides=_known_sides(known))
     _, medial = volume.distances(ends.centre, medial=True)
     height = volume.height
@@ -184,7 +221,6 @@ def _propose(vertices, triangles, up, front, known, grid_offset):
     neck = put("neck", CENTRE, crown.at(neck_s), quality)
     legs = {side: limb_path(volume, medial, ends.feet[side]) for side in (LEFT, RIGHT)}
     ankles = {side: ankle_on_the_path(legs[side], up, height) for side in (LEFT, RIGHT)}
-    rays = RayCaster(vertices, triangles)
     hip_level = _hip_level(legs, ankles, up, height, volume.cell)
     between = 0.5 * (ankles[LEFT][1] + ankles[RIGHT][1])
     standing = standing_line(between, neck, up)

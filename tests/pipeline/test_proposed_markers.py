@@ -302,6 +302,30 @@ def test_proposals_do_not_hang_on_where_the_voxel_grid_lies(name):
         assert np.mean(limbs) <= 2.2 and max(limbs) <= 4.0, (offset, np.round(limbs, 2))
 
 
+def _proposed_on_four_grids(name):
+    """``(proposals (4, 19, 3), truth, height)``: the body's proposed joints, the first grid
+    started 0, 1/4, 1/2 and 3/4 of a cell further out."""
+    from kinskel_usd.geometry.proposal import propose_joints
+
+    mesh, truth = _subject(name)
+    triangles = mesh.face_indices.reshape(-1, 3)
+    found = [propose_joints(mesh.points, triangles, np.array([0.0, 1.0, 0.0]), grid_offset=offset)
+             for offset in (0.0, 0.25, 0.5, 0.75)]
+    return np.array([f.positions for f in found]), truth, np.ptp(mesh.points[:, 1])
+
+
+@pytest.mark.parametrize("name", ["mh_base_neutral", "mh_male_young_average", "quaternius_male"])
+def test_each_proposed_joint_stays_put_wherever_the_voxel_grid_lies(name):
+    # proposed on three grids a third of a cell apart and taken where they agree. Measured
+    # 2026-12-24, the farthest joint from its mean over the four offsets: the base 0.83 %,
+    # the male 0.58 %, Quaternius 0.69 % of the height; on one grid, 1.24 % (a foot), 1.22 %
+    # and 1.30 % (an arm)
+    proposals, _, height = _proposed_on_four_grids(name)
+    spread = np.linalg.norm(proposals - proposals.mean(axis=0), axis=2).max(axis=0) / height
+    worst = int(np.argmax(spread))
+    assert spread[worst] <= 0.01, (PROPOSED_NAMES[worst], round(100 * spread[worst], 2))
+
+
 @pytest.mark.parametrize("facing, z_up", [(0, False), (180, False), (270, False), (90, True)])
 def test_the_makehuman_male_within_the_goal_facing_any_way(facing, z_up):
     # measured 2026-12-22: limbs 1.30-1.43 % over the five facings; facing -Z it was 1.55 %
