@@ -221,10 +221,10 @@ def _propose(vertices, triangles, up, front, known, volume, rays):
     neck = put("neck", CENTRE, crown.at(neck_s), quality)
     legs = {side: limb_path(volume, medial, ends.feet[side]) for side in (LEFT, RIGHT)}
     ankles = {side: ankle_on_the_path(legs[side], up, height) for side in (LEFT, RIGHT)}
-    hip_level = _hip_level(legs, ankles, up, height, volume.cell)
     between = 0.5 * (ankles[LEFT][1] + ankles[RIGHT][1])
     standing = standing_line(between, neck, up)
     crotch = _crotch(vertices, rays, between, standing, up, height)
+    hip_level = _hip_level(legs, ankles, up, height, volume.cell, crotch)
     hidden = crotch is not None and crotch + (HIP_ABOVE_CROTCH + CROTCH_AGREES) * height < hip_level
     if hidden:
         hip_level = float((vertices @ up).min()) + HIDDEN_HIPS * height
@@ -287,14 +287,21 @@ def _known_sides(known):
     return None
 
 
-def _hip_level(legs, ankles, up, height, cell):
+def _hip_level(legs, ankles, up, height, cell, crotch=None):
     """How high the hips are: a little below where the two legs' paths meet (the pelvis),
-    or lower where a leg's path turns in from upright before that."""
+    or lower where a leg's path turns in from upright before that.
+
+    The paths meet no lower than the ``crotch``: below it the legs are apart, and a solid
+    where they are a voxel apart or less had joined them there as the grid fell (the
+    Rigged Figure's paths met 0.4-6 % of the height below its crotch on three grids of
+    four, 0.7-1.5 % above it on the fourth, and its hips lay 3-7 % low on those three).
+    """
     left, right = legs[LEFT], legs[RIGHT]
     gaps = cKDTree(right.points).query(left.points)[0]
     close = gaps < 1.5 * cell
     meet = left.points[int(np.argmax(close))] if close.any() else left.points[-1]
-    level = meet @ up - HIP_DROP * height
+    meet_level = meet @ up if crotch is None else max(meet @ up, crotch)
+    level = meet_level - HIP_DROP * height
     turns = []
     for side, leg in legs.items():
         start = ankles[side][0]

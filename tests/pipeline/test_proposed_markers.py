@@ -326,6 +326,17 @@ def test_each_proposed_joint_stays_put_wherever_the_voxel_grid_lies(name):
     assert spread[worst] <= 0.01, (PROPOSED_NAMES[worst], round(100 * spread[worst], 2))
 
 
+def test_legs_a_voxel_apart_do_not_lower_the_hips_below_the_crotch():
+    # the Rigged Figure's thighs are about a voxel apart: on most grids the solid joined them
+    # below the crotch and the legs' paths met there. Measured 2026-12-24, the thighs' worst
+    # over four grid offsets 3.03 % of the height (its rig puts them 1.5 % below the
+    # crotch), where they had been 6.58 % off (the hips 3-7 % low on three offsets of four)
+    proposals, truth, height = _proposed_on_four_grids("rigged_figure")
+    for name in ("LeftUpLeg", "RightUpLeg"):
+        off = np.linalg.norm(proposals[:, PROPOSED_NAMES.index(name)] - truth[name], axis=1)
+        assert off.max() <= 0.04 * height, (name, np.round(100 * off / height, 2))
+
+
 @pytest.mark.parametrize("facing, z_up", [(0, False), (180, False), (270, False), (90, True)])
 def test_the_makehuman_male_within_the_goal_facing_any_way(facing, z_up):
     # measured 2026-12-22: limbs 1.30-1.43 % over the five facings; facing -Z it was 1.55 %
