@@ -12,7 +12,8 @@ From the extremities and medial limb paths (:mod:`~kinskel_usd.geometry.limbs`):
   trunk (the body below it runs down into the torso, not out of the arm); **elbow** and
   **wrist** at their human shares of the hand-to-shoulder length;
 - **neck**: the head joint (the skull's base) just above the narrowest cross-section
-  between the crown and the trunk, the neck joint (its root) just above the shoulders;
+  between the crown and the trunk, the neck joint (its root) just above the shoulders
+  (:mod:`~kinskel_usd.geometry.neck`);
 - **pelvis and spine**: between the hips and the neck, on the midline.
 
 The shares are human proportions (Drillis and Contini's segment lengths, checked on the 8
@@ -35,6 +36,7 @@ from .feet import ankle_on_the_path
 from .arms import arm_joints, arm_reach
 from .limbs import find_extremities, limb_path
 from .midplane import across_the_body, mirror_confidence, standing_line
+from .neck import head_rays, neck_along
 from .rays import RayCaster
 
 #: Proposals are made on this many voxel grids, each started a further 1/GRIDS of a cell
@@ -89,14 +91,11 @@ SYMMETRIC_REACH = 0.3
 #: An arm whose path joins the trunk more than this share of the height below the neck
 #: joint is held against the body.
 AGAINST_THE_BODY = 0.15
-#: The head and neck lie within this span of the path from the crown (shares of the
-#: height), above where the body's width doubles (the shoulders). The head joint sits at
-#: HEAD_SHARE of the narrowest section's distance from the crown, the neck joint at
-#: NECK_SHARE of the shoulders' (measured on the 8 humanoids with ground truth: 0.79-1.06,
-#: where the narrowest section's share varies 0.96-1.59 between a realistic head and a
-#: cartoon's). Without shoulders found, the neck is at NARROW_NECK_SHARE of the narrowest.
-HEAD_SPAN = (0.02, 0.45)
-SHOULDER_WIDENING = 2.0
+#: The head joint sits at HEAD_SHARE of the neck's narrowest section's distance from the
+#: crown (:func:`~kinskel_usd.geometry.neck.neck_along`), the neck joint at NECK_SHARE of
+#: the shoulders' (measured on the 8 humanoids with ground truth: 0.79-1.06, where the
+#: narrowest section's share varies 0.96-1.59 between a realistic head and a cartoon's).
+#: Without shoulders found, the neck is at NARROW_NECK_SHARE of the narrowest.
 HEAD_SHARE, NECK_SHARE, NARROW_NECK_SHARE = 0.82, 0.91, 1.15
 #: The pelvis joint this share of the height above the hips.
 PELVIS_RISE = 0.012
@@ -214,8 +213,8 @@ def _propose(vertices, triangles, up, front, known, volume, rays):
         return positions[k]
 
     crown = limb_path(volume, medial, ends.head)
-    narrowest, shoulders, quality = _neck(volume, crown, height, ends,
-                                          _head_rays(vertices, triangles, crown, up, height))
+    narrowest, shoulders, quality = neck_along(volume, crown, height, ends,
+                                               head_rays(vertices, triangles, crown, up, height))
     neck_s = NECK_SHARE * shoulders if shoulders else NARROW_NECK_SHARE * narrowest
     put("head", CENTRE, crown.at(min(HEAD_SHARE * narrowest, neck_s)), quality)
     neck = put("neck", CENTRE, crown.at(neck_s), quality)
@@ -358,45 +357,3 @@ def _check_standing(ankle, neck, hip_level, ends, height):
     if ahead > SITTING * height:
         raise NotHumanoidError(f"found the feet {ahead / height:.0%} of the height in front of "
                                "or behind the neck: the legs do not stand (a sitting pose?)", "leg")
-
-
-def _neck(volume, crown, height, axes, rays):
-    """``(narrowest, shoulders, quality)``: arc lengths from the crown of the neck's
-    narrowest section and of the shoulders (None when not found), and how clear the neck is.
-
-    Going down from the crown, the body's width (along ``left``) doubles at the shoulders;
-    above them, the neck is the narrowest section (width times depth) below the head's
-    widest. Quality is how much narrower than the head the neck is.
-    """
-    along = np.flatnonzero((crown.arc >= HEAD_SPAN[0] * height) & (crown.arc <= HEAD_SPAN[1] * height))
-    if len(along) < 3:
-        return float(crown.arc[-1]), None, 0.0
-    width = np.array([volume.chord(crown.points[k], axes.left) for k in along])
-    shoulders = np.flatnonzero(width > SHOULDER_WIDENING * np.minimum.accumulate(width))
-    end = int(shoulders[0]) if len(shoulders) else len(along)
-    if end < 3:
-        return float(crown.arc[along[0]]), None, 0.0
-    # voxels are too coarse for the neck (a few cells across, ties up to the chin): it is
-    # measured on the surface (parts a cell apart as one), at the points inside it; voxel
-    # chords, wider, are used alone where few are (a hole), never mixed in (RobotExpressive)
-    chords = np.array([[rays.chord(crown.points[k], d, bridge=volume.cell) or np.nan
-                        for d in (axes.left, axes.front)] for k in along[:end]])
-    inside = np.flatnonzero(np.isfinite(chords).all(axis=1))
-    if len(inside) < 3:
-        chords = np.array([[volume.chord(crown.points[k], d) for d in (axes.left, axes.front)]
-                           for k in along[:end]])
-        inside = np.arange(end)
-    section = np.sqrt(chords[:, 0] * chords[:, 1])
-    widest = inside[np.argmax(section[inside])]
-    after = inside[inside >= widest]
-    narrowest = int(after[np.argmin(section[after])])
-    quality = float(np.clip(5.0 * (1.0 - section[narrowest] / section[widest]), 0.0, 1.0))
-    return (float(crown.arc[along[narrowest]]),
-            float(crown.arc[along[end]]) if len(shoulders) else None, quality)
-
-
-def _head_rays(vertices, triangles, crown, up, height):
-    """Rays against the triangles within ``HEAD_SPAN`` of the crown (fewer to test)."""
-    low = crown.points[0] @ up - (HEAD_SPAN[1] + 0.05) * height
-    keep = (np.asarray(vertices)[triangles] @ up).max(axis=1) > low
-    return RayCaster(vertices, np.asarray(triangles)[keep])
