@@ -10,9 +10,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from .rays import stretches_inside
+
 #: An arm's path is over the trunk where the body below it runs down this far (fraction of
 #: the height): over an arm or a hand it is as thick as the limb; :func:`over_the_trunk`.
 TRUNK_BELOW = 0.1
+#: Rays down from the arm's path cast together, from the hand inwards.
+TRUNK_RAYS = 8
 #: Halvings of the path step that place the armpit between two path points.
 ARMPIT_HALVINGS = 4
 #: The arm's path reaches the shoulder this share of the height before it first passes
@@ -43,21 +47,30 @@ def over_the_trunk(arm, rays, up, height, start):
     a :class:`~kinskel_usd.geometry.rays.RayCaster`) and placed to a sixteenth of the
     path's step, so that where the voxels' grid happens to lie does not move it.
     """
-    def below(point):  # length of the body under the point, down from it
-        top = 2.0 * height
-        for entry, exit_ in rays.spans(point + up * top, -up):
-            if entry <= top <= exit_:
-                return exit_ - top
-        return 0.0
+    top = 2.0 * height
+
+    def below(points):  # length of the body under each point, down from it
+        lengths = np.zeros(len(points))
+        for k, crossings in enumerate(rays.crossings_from(points + up * top, -up)):
+            for entry, exit_ in stretches_inside(*crossings):
+                if entry <= top <= exit_:
+                    lengths[k] = exit_ - top
+        return lengths
 
     candidates = np.flatnonzero(arm.arc > start)
-    found = next((k for k in candidates if below(arm.points[k]) >= TRUNK_BELOW * height), None)
+    found = None
+    for first in range(0, len(candidates), TRUNK_RAYS):  # a few rays at a time, in turn
+        group = candidates[first:first + TRUNK_RAYS]
+        over = np.flatnonzero(below(arm.points[group]) >= TRUNK_BELOW * height)
+        if len(over):
+            found = group[over[0]]
+            break
     if found is None or found == candidates[0]:
         return None  # never over the trunk, or from the start: the arm hangs down its side
     low, high = float(arm.arc[found - 1]), float(arm.arc[found])
     for _ in range(ARMPIT_HALVINGS):
         middle = 0.5 * (low + high)
-        if below(arm.at(middle)) >= TRUNK_BELOW * height:
+        if below(arm.at(middle)[None])[0] >= TRUNK_BELOW * height:
             high = middle
         else:
             low = middle

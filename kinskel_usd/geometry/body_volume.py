@@ -121,7 +121,7 @@ class BodyVolume:
             lengths.append(np.full(int(inside.sum()), np.linalg.norm(step) * self.cell))
         self._rows, self._cols = np.concatenate(rows), np.concatenate(cols)
         self._lengths = np.concatenate(lengths)
-        self._tree, self._graphs = None, {}
+        self._tree, self._graphs, self._searches = None, {}, {}
 
     def __len__(self):
         return len(self.points)
@@ -141,10 +141,16 @@ class BodyVolume:
 
     def distances(self, sources, *, medial=False, limit=np.inf):
         """``(distances, predecessors)`` from the nearest of ``sources`` (voxel indices);
-        voxels farther than ``limit`` are left at infinity."""
+        voxels farther than ``limit`` are left at infinity. The search from one voxel is
+        kept (the facing and the limbs' paths both start from the body's centre)."""
+        key = (int(sources), medial) if np.ndim(sources) == 0 and limit == np.inf else None
+        if key in self._searches:
+            return self._searches[key]
         d, pred, _ = csgraph.dijkstra(self.graph(medial=medial), directed=False,
                                       indices=np.atleast_1d(sources), min_only=True,
                                       return_predecessors=True, limit=limit)
+        if key is not None:
+            self._searches[key] = d, pred
         return d, pred
 
     def nearest(self, point):

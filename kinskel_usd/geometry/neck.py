@@ -35,8 +35,9 @@ def neck_along(volume, crown, height, axes, rays):
     # voxels are too coarse for the neck (a few cells across, ties up to the chin): it is
     # measured on the surface (parts a cell apart as one), at the points inside it; voxel
     # chords, wider, are used alone where few are (a hole), never mixed in (RobotExpressive)
-    chords = np.array([[rays.chord(crown.points[k], d, bridge=volume.cell) or np.nan
-                        for d in (axes.left, axes.front)] for k in along[:end]])
+    chords = np.column_stack([[c or np.nan for c in rays.chords(crown.points[along[:end]], d,
+                                                                 bridge=volume.cell)]
+                              for d in (axes.left, axes.front)])
     inside = np.flatnonzero(np.isfinite(chords).all(axis=1))
     if len(inside) < 3:
         chords = np.array([[volume.chord(crown.points[k], d) for d in (axes.left, axes.front)]

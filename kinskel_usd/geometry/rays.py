@@ -14,6 +14,8 @@ import numpy as np
 #: Crossings closer than this (in the ray's units) are one place: a ray through a shared
 #: edge or vertex meets every triangle there at the same distance.
 SAME_CROSSING = 1e-9
+#: Rays tested together are taken in groups of at most this many ray-triangle pairs.
+RAY_TESTS = 2_000_000
 
 
 def _merged(distances, entering):
@@ -55,7 +57,7 @@ class RayCaster:
         self._relative_squared = np.einsum("ij,ij->j", self._relative, self._relative)
         self._size_squared = float(self._relative_squared.max(initial=0.0))
 
-    def crossings(self, origin, direction, *, eps=1e-14):
+    def crossings(self, origin, direction):
         """Where a ray crosses the surface (Moeller-Trumbore), and whether it enters there.
 
         Parameters
@@ -71,36 +73,57 @@ class RayCaster:
         entering : (h,) bool ndarray
             Whether the ray goes into the body there (against the triangle's normal).
         """
-        origin = np.asarray(origin, dtype=np.float64)
+        return self.crossings_from(np.asarray(origin, dtype=np.float64)[None], direction)[0]
+
+    def crossings_from(self, origins, direction, *, line=False):
+        """:meth:`crossings` of the rays from each of ``origins`` (k, 3) along one
+        ``direction``, tested together (the neck's sections, the ground under an arm);
+        with ``line``, of the whole lines through them (``t < 0`` too, ``t = 0`` not).
+        Returns a list of ``(distances, entering)``, one per origin."""
+        origins = np.asarray(origins, dtype=np.float64).reshape(-1, 3)
         direction = np.asarray(direction, dtype=np.float64)
+        chunk = max(1, RAY_TESTS // max(len(self.centres), 1))
+        found = [None] * len(origins)
+        for first in range(0, len(origins), chunk):
+            rays = np.arange(first, min(first + chunk, len(origins)))
+            ray, t, entering = self._hits(origins[rays], direction, line)
+            ray = rays[ray]
+            order = np.lexsort((t, ray))
+            ray, t, entering = ray[order], t[order], entering[order]
+            ends = np.searchsorted(ray, rays, side="right")
+            starts = np.searchsorted(ray, rays, side="left")
+            for k, start, end in zip(rays, starts, ends):
+                distances, enters = t[start:end], entering[start:end]
+                found[k] = _merged(distances, enters) if len(distances) > 1 else (distances, enters)
+        return found
+
+    def _hits(self, origins, direction, line, eps=1e-14):
+        """``(ray, t, entering)`` of every crossing of the rays from ``origins``, unsorted."""
         unit = direction / np.linalg.norm(direction)
         # only triangles whose bounding sphere the ray's line passes through: the squared
         # distance of each centre c from the line, |c - o|^2 - ((c - o) . u)^2, expanded;
         # its rounding (a few ulps of the squared sizes) is allowed for
-        start = origin - self._middle
-        along = unit @ self._relative - start @ unit
-        across_squared = (self._relative_squared - 2.0 * (start @ self._relative)
-                          + start @ start - along * along)
-        slack = 1e-12 * (self._size_squared + start @ start)
-        near = np.flatnonzero(across_squared <= self.reach_squared + slack)
+        start = origins - self._middle
+        beyond = start @ unit
+        along = (unit @ self._relative)[None, :] - beyond[:, None]
+        across_squared = (self._relative_squared[None, :] - 2.0 * (start @ self._relative)
+                          + np.einsum("ij,ij->i", start, start)[:, None] - along * along)
+        slack = 1e-12 * (self._size_squared + np.einsum("ij,ij->i", start, start))
+        ray, near = np.nonzero(across_squared <= self.reach_squared[None, :] + slack[:, None])
         v0, e1, e2 = self.v0[near], self.e1[near], self.e2[near]
         p = np.cross(direction, e2)
         det = np.einsum("ij,ij->i", e1, p)
         ok = np.abs(det) > eps
         inv = np.zeros_like(det)
         inv[ok] = 1.0 / det[ok]
-        s = origin - v0
+        s = origins[ray] - v0
         u = np.einsum("ij,ij->i", s, p) * inv
         q = np.cross(s, e1)
         v = (q @ direction) * inv
         t = np.einsum("ij,ij->i", e2, q) * inv
         tol = 1e-12
-        hit = ok & (u >= -tol) & (v >= -tol) & (u + v <= 1 + tol) & (t > 0)
-        order = np.argsort(t[hit])
-        distances, entering = t[hit][order], det[hit][order] > 0
-        if len(distances) > 1:
-            distances, entering = _merged(distances, entering)
-        return distances, entering
+        hit = ok & (u >= -tol) & (v >= -tol) & (u + v <= 1 + tol) & ((t != 0) if line else (t > 0))
+        return ray[hit], t[hit], det[hit] > 0
 
     def encloses(self, point):
         """Whether the surface encloses ``point``: odd crossings on two of the three rays
@@ -119,7 +142,7 @@ class RayCaster:
         hits, entering = self.crossings(origin, direction)
         if not outward:
             entering = ~entering
-        return _stretches(hits, entering)
+        return stretches_inside(hits, entering)
 
     def chord(self, point, direction, *, bridge=0.0):
         """Length of the surface's chord through ``point`` along unit ``direction``: the
@@ -127,19 +150,26 @@ class RayCaster:
         counted as one and parts less than ``bridge`` apart too (RobotExpressive's face
         plate and head: the plate's own chord would be a tenth of the head's); None where
         no stretch holds the point (it lies outside)."""
-        direction = np.asarray(direction, dtype=np.float64)
-        ahead, entering_ahead = self.crossings(point, direction)
-        behind, entering_behind = self.crossings(point, -direction)
-        line = np.concatenate([-behind[::-1], ahead])  # along direction, through the point
-        stretches = _stretches(line, np.concatenate([~entering_behind[::-1], entering_ahead]))
-        merged = []
-        for start, end in stretches:
-            if merged and start - merged[-1][1] < bridge:
-                merged[-1][1] = end
-            else:
-                merged.append([start, end])
-        return next((end - start for start, end in merged if start <= 0 <= end), None)
+        return self.chords([point], direction, bridge=bridge)[0]
 
+    def chords(self, points, direction, *, bridge=0.0):
+        """:meth:`chord` through each of ``points`` along one ``direction``, the lines
+        tested together."""
+        return [_chord(line, entering, bridge) for line, entering
+                in self.crossings_from(points, direction, line=True)]
+
+
+def _chord(line, entering, bridge):
+    """The stretch inside that holds ``t = 0`` of a line's crossings (see
+    :meth:`RayCaster.chord`), or None."""
+    stretches = stretches_inside(line, entering)
+    merged = []
+    for start, end in stretches:
+        if merged and start - merged[-1][1] < bridge:
+            merged[-1][1] = end
+        else:
+            merged.append([start, end])
+    return next((end - start for start, end in merged if start <= 0 <= end), None)
 
 
 def encloses_any(vertices, triangles, points):
@@ -153,7 +183,8 @@ def encloses_any(vertices, triangles, points):
     rays = RayCaster(vertices, triangles)
     return any(rays.encloses(point) for point in points)
 
-def _stretches(hits, entering):
+
+def stretches_inside(hits, entering):
     """``(start, end)`` of the stretches inside, from ascending crossings counted in and out
     (an exit with nothing entered is ignored)."""
     spans, depth, start = [], 0, None

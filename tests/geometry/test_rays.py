@@ -2,7 +2,7 @@
 import numpy as np
 import trimesh
 
-from kinskel_usd.geometry.rays import RayCaster
+from kinskel_usd.geometry.rays import RayCaster, stretches_inside
 
 
 def _box():
@@ -148,3 +148,31 @@ def test_a_surface_far_from_the_origin_is_hit_as_near_it():
         # a ray from far away, as the arms' rays come from two heights above the body
         far = rays.crossings(np.array([0.3, 0.2, -1e3]) + shift, np.array([0, 0, 1.0]))[0]
         assert np.allclose(far, [999.0, 1001.0]), shift
+
+
+def test_rays_cast_together_cross_where_each_cast_alone_does(monkeypatch):
+    import kinskel_usd.geometry.rays as rays_module
+
+    boxes = np.concatenate([_box()[0], _box()[0] * 0.5 + [0.2, 0.1, 0.0]]), \
+        np.concatenate([_box()[1], _box()[1] + 8])
+    rays = RayCaster(*boxes)
+    rng = np.random.default_rng(5)
+    origins = rng.uniform(-1.5, 1.5, size=(40, 3))
+    direction = np.array([0.3, -1.0, 0.2])
+    # a few to a group, as a big surface's rays are taken
+    monkeypatch.setattr(rays_module, "RAY_TESTS", 3 * len(rays.centres))
+    together = rays.crossings_from(origins, direction)
+    assert sum(len(t) for t, _ in together) > 20
+    for origin, (distances, entering) in zip(origins, together):
+        alone, entering_alone = rays.crossings(origin, direction)
+        assert np.array_equal(distances, alone) and np.array_equal(entering, entering_alone)
+    # a chord is the stretch of the whole line through the point, either way from it
+    chords = rays.chords(origins, direction)
+    assert sum(c is not None for c in chords) > 5
+    for origin, chord in zip(origins, chords):
+        ahead, into_ahead = rays.crossings(origin, direction)
+        behind, into_behind = rays.crossings(origin, -direction)
+        line = np.concatenate([-behind[::-1], ahead])
+        stretches = stretches_inside(line, np.concatenate([~into_behind[::-1], into_ahead]))
+        held = [b - a for a, b in stretches if a <= 0 <= b]
+        assert (chord is None and not held) or np.isclose(chord, held[0])
