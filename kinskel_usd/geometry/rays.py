@@ -73,7 +73,11 @@ class RayCaster:
         entering : (h,) bool ndarray
             Whether the ray goes into the body there (against the triangle's normal).
         """
-        return self.crossings_from(np.asarray(origin, dtype=np.float64)[None], direction)[0]
+        _, t, entering = self._hits(np.asarray(origin, dtype=np.float64)[None],
+                                    np.asarray(direction, dtype=np.float64), False)
+        order = np.argsort(t)
+        distances, entering = t[order], entering[order]
+        return _merged(distances, entering) if len(distances) > 1 else (distances, entering)
 
     def crossings_from(self, origins, direction, *, line=False):
         """:meth:`crossings` of the rays from each of ``origins`` (k, 3) along one
@@ -94,7 +98,7 @@ class RayCaster:
             starts = np.searchsorted(ray, rays, side="left")
             for k, start, end in zip(rays, starts, ends):
                 distances, enters = t[start:end], entering[start:end]
-                found[k] = _merged(distances, enters) if len(distances) > 1 else (distances, enters)
+                found[k] = _merged(distances, enters) if end - start > 1 else (distances, enters)
         return found
 
     def _hits(self, origins, direction, line, eps=1e-14):
