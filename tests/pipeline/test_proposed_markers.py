@@ -21,12 +21,13 @@ from kinskel_usd.sample import sample_humanoid
 from realdata import BODIES, CMU_PARENTS, LIMBS, SPINE, TRUNK, body, character
 
 NONE = Markers((), np.zeros((0, 3)))
-#: body -> (limbs mean, limbs worst, trunk mean) measured, % of height
+#: body -> (limbs mean, limbs worst, trunk mean) measured facing +Z, % of height (2026-12-24,
+#: proposed on three voxel grids)
 MEASURED = {
-    "mh_base_neutral": (1.17, 1.98, 1.40), "mh_male_young_average": (1.35, 2.63, 1.86),
-    "mh_female_young_average": (0.81, 2.34, 1.43), "mh_female_young_athletic": (0.79, 1.65, 1.36),
-    "cesium_man": (2.10, 4.38, 2.51), "rigged_figure": (2.60, 3.65, 3.54),
-    "quaternius_male": (1.35, 2.10, 2.82), "generated": (1.02, 1.67, 1.39),
+    "mh_base_neutral": (1.06, 1.81, 1.32), "mh_male_young_average": (1.36, 2.55, 1.87),
+    "mh_female_young_average": (0.69, 1.00, 1.33), "mh_female_young_athletic": (0.81, 1.20, 1.24),
+    "cesium_man": (2.06, 4.42, 2.50), "rigged_figure": (2.61, 3.28, 3.76),
+    "quaternius_male": (1.39, 2.33, 2.30), "generated": (0.82, 1.50, 1.23),
 }
 
 
@@ -102,7 +103,8 @@ def test_any_facing_and_a_z_up_stage_give_the_same_rig(name, facing, z_up):
     mean, worst, trunk = _figures(error)
     limit_mean, limit_worst, limit_trunk = MEASURED[name]
     # the voxels are axis-aligned, so turning the body changes them: measured, the
-    # MakeHuman base's worst is 1.98 % facing +Z, its shoulder 2.98 % facing -Z
+    # MakeHuman base's worst is 1.81 % facing +Z, 1.83 % facing -Z (on one voxel grid, 1.98
+    # and 2.98 %, a shoulder)
     assert mean <= limit_mean + 0.5 and worst <= limit_worst + 1.4 and trunk <= limit_trunk + 0.8
 
 
