@@ -26,29 +26,12 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..roles import LEFT, RIGHT
+from .curve_crossing import ACROSS_CURVE, ALONG_CURVE, curve_depth, toe_tip_share
 from .feet import ankle_under_the_shin, ball_of_the_foot, has_heel, one_side_pairs
 from .part_joints import across_the_gap, along_the_bone, segment_roots
 from .rays import RayCaster, SurfacePatches
 from .surface import enclosed_volume, main_label, mesh_parts, vertex_normals
 
-#: The contracted curve counts as passing under a marker when it comes this close to the
-#: viewing line, as a fraction of the cross-section's length.
-CURVE_MISS_RATIO = 0.3
-#: Contracted points this much farther than the closest one still count as the crossing.
-CURVE_BAND = 0.02
-#: The viewing line runs along the contracted curve, rather than across it, when the
-#: curve's direction where they meet is within acos(0.9) = 26 degrees of the line.
-ALONG_CURVE = 0.9
-#: Where the line crosses a straight stretch of the curve (within acos(0.2) = 78 degrees
-#: of square), the middle of the cross-section is the steadier estimate of the same point.
-#: Between ACROSS_CURVE and ALONG_CURVE the depth slides from that middle to the curve's
-#: own, in proportion: the curve's depth moves with the triangulation (the MakeHuman base
-#: subdivided to 54-856k vertices and rigged on a 16k proxy: elbows and wrists 0.33-0.45 %
-#: of the height from the 13k rig's, 0.24-0.28 % sliding), and stepping from one to the
-#: other at one angle flipped joints from one triangulation to the next. Measured against
-#: the rigs (9 elbows, 14 wrists, 12 ankles of 8 bodies): elbows 0.95 -> 0.71 % mean, ankles
-#: 0.53 -> 0.44 % (worst 1.93 -> 0.69 %), wrists 0.26 -> 0.40 %.
-ACROSS_CURVE = 0.2
 #: A marker whose surface normal is within acos(0.8) = 37 degrees of the left-right axis,
 #: and whose front-back line through the body is shorter than half the line along its
 #: normal (the front line only grazes it), was clicked from that side; any other marker
@@ -235,7 +218,7 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
         within = ON_THE_FULL_SURFACE * float(np.linalg.norm(
             vertices[triangles[:, 1]] - vertices[triangles[:, 0]], axis=1).mean())
         patches = SurfacePatches(*full_surface, cell=within)
-    positions, methods, lines, chords = [], [], [], []
+    positions, methods, lines, chords, toe_tips = [], [], [], [], {}
     thick_joints = roles.thick
     for j, (name, point) in enumerate(zip(names, markers)):
         role, thick = roles.roles[j], bool(thick_joints[j])
@@ -268,10 +251,15 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
         if not thick:
             radius = max(length, distances[j, -1])
             local = np.union1d(tree.query_ball_point(entry, radius), seeds[j])
-            depth = _curve_depth(entry, direction, length, contracted[local], knn_centre)
+            depth = curve_depth(entry, direction, length, contracted[local], knn_centre,
+                                runs_along=np.inf if role == "toe" else ALONG_CURVE)
             if depth is not None:
                 positions.append(entry + direction * depth[0])
                 methods.append(depth[1])
+                share = toe_tip_share(depth[2]) if role == "toe" and depth[2] is not None else 0.0
+                if share > 0:  # the tip's part, taken to the ball of the foot below
+                    tip = entry + direction * np.clip((knn_centre - entry) @ direction, 0.0, length)
+                    toe_tips[j], methods[-1] = (share, tip), "contracted-tip"
                 continue
         fraction = (trunk_depth or {}).get(role, 0.5) if axes.facing_known else 0.5
         if direction @ axes.front > 0:  # clicked on the back
@@ -306,8 +294,13 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
             positions[j], methods[j] = root, "gap"
     for toe, foot in one_side_pairs(roles, "toe", "foot"):
         if methods[toe] == "contracted-tip":
-            positions[toe], methods[toe] = ball_of_the_foot(lines[toe], positions[foot],
-                                                            positions[toe]), "ball-of-foot"
+            share, tip = toe_tips[toe]
+            ball = ball_of_the_foot(lines[toe], positions[foot], tip)
+            positions[toe] = (1.0 - share) * positions[toe] + share * ball
+            methods[toe] = "ball-of-foot"
+    for toe, (share, tip) in toe_tips.items():
+        if methods[toe] == "contracted-tip":  # no foot to take the ball from: the tip
+            positions[toe] = (1.0 - share) * positions[toe] + share * tip
     # a vertex seeds only the marker it is nearest to, so that seeds never overlap on
     # coarse meshes; each marker keeps at least its nearest vertex
     nearest_marker = cKDTree(markers).query(vertices[seeds.ravel()])[1].reshape(seeds.shape)
@@ -360,39 +353,3 @@ def _viewing_line(point, normal, axes, rays, reach, outward, midplane, *, widest
     if inward * beyond > 0 and side_length > abs(beyond / inward):
         side_length = abs(beyond / inward)
     return -normal, side_entry, side_length, length
-
-
-def _curve_depth(entry, direction, length, contracted, knn_centre):
-    """How deep along the viewing line the contracted curve passes, or None if it does not.
-
-    Returns ``(depth, method)``: where the line passes closest to the curve, drawn towards
-    the middle of the section the more squarely the curve crosses the line (``"contracted"``;
-    the middle itself, ``"cross-section"``, within acos(``ACROSS_CURVE``) of square), or,
-    when the line runs along the curve (a toe seen from the front), the depth of the
-    marker's nearest neighbours on the contracted mesh (``"contracted-tip"``).
-    """
-    offsets = contracted - entry
-    along = offsets @ direction
-    across = np.linalg.norm(offsets - np.outer(along, direction), axis=1)
-    inside = (along > 0) & (along < length)
-    if not inside.any():
-        return None
-    closest = across[inside].min()
-    if closest >= CURVE_MISS_RATIO * length:
-        return None
-    band = inside & (across < closest + CURVE_BAND * length)
-    depth = float(np.median(along[band]))
-    meeting = contracted[inside][np.argmin(across[inside])]
-    nearby = contracted[np.linalg.norm(contracted - meeting, axis=1) < 0.5 * length]
-    if len(nearby) >= 3:
-        spread = nearby - nearby.mean(axis=0)
-        tilt = abs(np.linalg.svd(spread, full_matrices=False)[2][0] @ direction)
-        if tilt > ALONG_CURVE:
-            return float(np.clip((knn_centre - entry) @ direction, 0.0, length)), "contracted-tip"
-        # from the middle of the section where the curve crosses the line square to the
-        # curve's own depth as it tilts towards the line, with no step between them
-        middle = float(np.clip((ALONG_CURVE - tilt) / (ALONG_CURVE - ACROSS_CURVE), 0.0, 1.0))
-        if middle == 1.0:
-            return length / 2, "cross-section"
-        return middle * length / 2 + (1.0 - middle) * depth, "contracted"
-    return depth, "contracted"

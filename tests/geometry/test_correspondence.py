@@ -193,3 +193,18 @@ def test_a_proposed_marker_is_seen_from_the_front_whatever_its_normal():
                           up=UP, from_front=np.array([True]))
     # the front-back line through the marker: the middle of that chord
     np.testing.assert_allclose(placed.positions[0], [1.99, 3.0, 0.0], atol=0.02)
+
+
+def test_a_toe_joint_slides_to_the_ball_of_the_foot_as_its_line_turns_along_the_foot():
+    # no step: a toe's line at a cosine of 0.898 or 0.900 with the foot's curve (the
+    # MakeHuman base with and without a prop) had put its joint on the curve's crossing or
+    # on the ball of the foot, 0.9-1.4 % of the height apart
+    from kinskel_usd.geometry.curve_crossing import ALONG_CURVE, TOE_TIP_FROM, toe_tip_share
+
+    tilts = np.linspace(0.6, 1.0, 401)
+    shares = np.array([toe_tip_share(t) for t in tilts])
+    assert shares[0] == 0.0 and shares[-1] == 1.0 and np.all(np.diff(shares) >= 0)
+    assert np.abs(np.diff(shares)).max() <= 1.01 * 0.001 / (ALONG_CURVE - TOE_TIP_FROM)
+    assert toe_tip_share(ALONG_CURVE) == 1.0 and toe_tip_share(TOE_TIP_FROM) == 0.0
+    # the base's toe at 0.898 and 0.900 (with a prop and without) takes the ball nearly alike
+    assert toe_tip_share(0.898) >= 0.95 and toe_tip_share(0.900) == 1.0

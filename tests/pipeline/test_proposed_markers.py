@@ -24,8 +24,8 @@ NONE = Markers((), np.zeros((0, 3)))
 #: body -> (limbs mean, limbs worst, trunk mean) measured facing +Z, % of height (2026-12-24,
 #: proposed on three voxel grids)
 MEASURED = {
-    "mh_base_neutral": (1.06, 1.81, 1.32), "mh_male_young_average": (1.36, 2.55, 1.87),
-    "mh_female_young_average": (0.69, 1.00, 1.33), "mh_female_young_athletic": (0.81, 1.20, 1.24),
+    "mh_base_neutral": (1.06, 1.81, 1.32), "mh_male_young_average": (1.33, 2.55, 1.87),
+    "mh_female_young_average": (0.69, 1.00, 1.33), "mh_female_young_athletic": (0.80, 1.14, 1.24),
     "cesium_man": (2.06, 4.42, 2.50), "rigged_figure": (2.61, 3.28, 3.76),
     "quaternius_male": (1.39, 2.33, 2.30), "generated": (0.82, 1.50, 1.23),
 }

@@ -107,7 +107,10 @@ def test_a_character_holding_a_prop_is_rigged_as_the_bare_body(bare, prop, holde
     height = np.ptp(points[:, 1])
     joints = dict(zip(rig.skeleton.names, rig.skeleton.positions))
     apart = [np.linalg.norm(joints[n] - bare[n]) / height for n in MARKED]
-    assert np.mean(apart) <= 0.003 and max(apart) <= 0.01, apart
+    # measured 2026-12-24: 0.06-0.10 % at most (a hand); a toe's joint had stepped between
+    # the ball of the foot and the curve's crossing as the prop tilted its line a little,
+    # 0.64 % (the sword down) and 0.86 % (the shield) off, 0.30 % on one voxel grid
+    assert np.mean(apart) <= 0.003 and max(apart) <= 0.0025, apart
     assert any("largest part alone" in m and "prop" in m for m in said), said
     weights = rig.weights
     on = np.where(weights.indices[first:] == rig.skeleton.names.index(holder),
@@ -310,7 +313,10 @@ def test_a_shield_held_in_front_of_the_body_is_left_out_of_the_proposal(bare, ri
                      np.vstack([triangles, np.asarray(shield.faces) + len(points)]))
     joints = dict(zip(rig.skeleton.names, rig.skeleton.positions))
     apart = [np.linalg.norm(joints[n] - bare[n]) / height for n in MARKED]
-    assert np.mean(apart) <= 0.003 and max(apart) <= 0.01, apart
+    # measured 2026-12-24: 0.06-0.10 % at most (a hand); a toe's joint had stepped between
+    # the ball of the foot and the curve's crossing as the prop tilted its line a little,
+    # 0.64 % (the sword down) and 0.86 % (the shield) off, 0.30 % on one voxel grid
+    assert np.mean(apart) <= 0.003 and max(apart) <= 0.0025, apart
     assert any("standing apart from the body" in m for m in said), said
 
 
@@ -329,4 +335,7 @@ def test_a_backpack_is_no_stretch_of_the_body_a_viewing_line_crosses(bare):
                   np.vstack([triangles, np.asarray(pack.faces) + len(points)]))
     joints = dict(zip(rig.skeleton.names, rig.skeleton.positions))
     apart = [np.linalg.norm(joints[n] - bare[n]) / height for n in MARKED]
-    assert np.mean(apart) <= 0.003 and max(apart) <= 0.01, apart
+    # measured 2026-12-24: 0.06-0.10 % at most (a hand); a toe's joint had stepped between
+    # the ball of the foot and the curve's crossing as the prop tilted its line a little,
+    # 0.64 % (the sword down) and 0.86 % (the shield) off, 0.30 % on one voxel grid
+    assert np.mean(apart) <= 0.003 and max(apart) <= 0.0025, apart
