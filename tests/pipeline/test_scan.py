@@ -64,9 +64,9 @@ def test_the_progress_bar_moves_within_the_long_stages_of_a_scan(rigs):
 
 
 def test_a_scan_with_no_markers_gets_the_joints_proposed_on_it(rigs):
-    # measured 2026-12-24, proposed on three voxel grids: limbs 1.07 % mean, trunk 1.27 %,
-    # against the clean body's 1.06 and 1.30 %; the joints 0.43 % from the clean body's on
-    # average, 1.06 % at most. On one grid (2026-12-22): limbs 1.24-1.25 %, trunk 1.50 %,
+    # measured 2026-12-24, proposed on three voxel grids: limbs 1.06 % mean, trunk 1.27 %,
+    # against the clean body's 1.05 and 1.30 %; the joints 0.45 % from the clean body's on
+    # average, 1.50 % at most. On one grid (2026-12-22): limbs 1.24-1.25 %, trunk 1.50 %,
     # 0.67 % and 1.67 % from the clean body's. (The
     # hair cap is now left out as a layer worn over the head: with it in the body, trunk
     # 1.12 % with the head lifted to the cap, 0.77 % and 3.55 % from the clean body's.)
