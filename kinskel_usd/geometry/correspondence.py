@@ -26,7 +26,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..roles import LEFT, RIGHT
-from .curve_crossing import ACROSS_CURVE, ALONG_CURVE, curve_depth, toe_tip_share
+from .curve_crossing import ACROSS_CURVE, ALONG_CURVE, curve_depth, tip_depth, toe_tip_share
 from .feet import ankle_under_the_shin, ball_of_the_foot, has_heel, one_side_pairs
 from .part_joints import across_the_gap, along_the_bone, segment_roots
 from .rays import RayCaster, SurfacePatches
@@ -258,7 +258,7 @@ def place_joints(vertices, triangles, contracted, markers, roles, *, up, neighbo
                 methods.append(depth[1])
                 share = toe_tip_share(depth[2]) if role == "toe" and depth[2] is not None else 0.0
                 if share > 0:  # the tip's part, taken to the ball of the foot below
-                    tip = entry + direction * np.clip((knn_centre - entry) @ direction, 0.0, length)
+                    tip = entry + direction * tip_depth(entry, direction, length, knn_centre)
                     toe_tips[j], methods[-1] = (share, tip), "contracted-tip"
                 continue
         fraction = (trunk_depth or {}).get(role, 0.5) if axes.facing_known else 0.5

@@ -45,6 +45,12 @@ def toe_tip_share(tilt):
     return float(np.clip((tilt - TOE_TIP_FROM) / (ALONG_CURVE - TOE_TIP_FROM), 0.0, 1.0))
 
 
+def tip_depth(entry, direction, length, knn_centre):
+    """The depth along the viewing line of the marker's nearest neighbours on the contracted
+    mesh (a branch's tip), within the line's stretch inside the body."""
+    return float(np.clip((knn_centre - entry) @ direction, 0.0, length))
+
+
 def curve_depth(entry, direction, length, contracted, knn_centre, *, runs_along=ALONG_CURVE):
     """How deep along the viewing line the contracted curve passes, or None if it does not.
 
@@ -73,8 +79,7 @@ def curve_depth(entry, direction, length, contracted, knn_centre, *, runs_along=
         spread = nearby - nearby.mean(axis=0)
         tilt = abs(np.linalg.svd(spread, full_matrices=False)[2][0] @ direction)
         if tilt > runs_along:
-            return (float(np.clip((knn_centre - entry) @ direction, 0.0, length)), "contracted-tip",
-                    tilt)
+            return tip_depth(entry, direction, length, knn_centre), "contracted-tip", tilt
         # from the middle of the section where the curve crosses the line square to the
         # curve's own depth as it tilts towards the line, with no step between them
         middle = float(np.clip((ALONG_CURVE - tilt) / (ALONG_CURVE - ACROSS_CURVE), 0.0, 1.0))

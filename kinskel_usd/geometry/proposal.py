@@ -41,8 +41,10 @@ from .rays import RayCaster
 
 #: Proposals are made on this many voxel grids, each started a further 1/GRIDS of a cell
 #: out, and taken where they agree: to within AGREE of the height of their median (a grid
-#: that puts a joint farther off is outvoted). Where a grid happens to lie had moved single
-#: joints 1.1-2.3 % of the height (measured below, :func:`propose_joints`).
+#: that puts a joint farther off is outvoted). On one grid, moving its start by a quarter
+#: to three quarters of a cell had moved single proposed joints 1.22-1.30 % of the height
+#: (an arm of the MakeHuman male and of Quaternius) and 1.24 % (the MakeHuman base's foot);
+#: on three, 0.58-0.83 %.
 GRIDS = 3
 AGREE = 0.03
 #: (role, side) of each proposed joint, in this order.
