@@ -23,6 +23,8 @@ def _merged(distances, entering):
     cancel out (a ray touching a silhouette edge or vertex of a fold goes neither in nor
     out; counted as an exit then an entry, it had closed a stretch inside and opened one
     that never closed), otherwise one crossing of the way most of them go."""
+    if len(distances) < 2:
+        return distances, entering
     place = np.concatenate([[0], np.cumsum(np.diff(distances) >= SAME_CROSSING)])
     net = np.bincount(place, np.where(entering, 1.0, -1.0))
     first = np.concatenate([[0], np.flatnonzero(np.diff(place)) + 1])
@@ -77,7 +79,7 @@ class RayCaster:
                                     np.asarray(direction, dtype=np.float64), False)
         order = np.argsort(t)
         distances, entering = t[order], entering[order]
-        return _merged(distances, entering) if len(distances) > 1 else (distances, entering)
+        return _merged(distances, entering)
 
     def crossings_from(self, origins, direction, *, line=False):
         """:meth:`crossings` of the rays from each of ``origins`` (k, 3) along one
@@ -97,8 +99,7 @@ class RayCaster:
             ends = np.searchsorted(ray, rays, side="right")
             starts = np.searchsorted(ray, rays, side="left")
             for k, start, end in zip(rays, starts, ends):
-                distances, enters = t[start:end], entering[start:end]
-                found[k] = _merged(distances, enters) if end - start > 1 else (distances, enters)
+                found[k] = _merged(t[start:end], entering[start:end])
         return found
 
     def _hits(self, origins, direction, line, eps=1e-14):
